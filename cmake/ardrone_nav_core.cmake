@@ -1,0 +1,47 @@
+# The ROS-free core of ardrone_nav: one static library per module under src/core/<module>/.
+#
+# This file is included by the catkin CMakeLists.txt and, on its own, by the clang fuzzing tree (fuzz/), so it
+# must not use catkin: no catkin_* variables, no catkin macros. The top-level CMakeLists checks after including
+# it that no core target links a catkin library, and test/check_core_ros_free.py checks the includes.
+#
+# Modules (dependencies point down):
+#   net       sockets, pcap captures with IPv4/TCP reassembly          -> util, libpcap
+#   video     PaVE framing, H.264 decoder/encoder on libavcodec         -> util, libav*, OpenCV
+#   protocol  AT commands, navdata                                      -> util
+#   util      results, byte I/O, JSON writing, timing                   -> (nothing)
+
+set(ARDRONE_NAV_CORE_DIR "${CMAKE_CURRENT_LIST_DIR}/..")
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavutil libswscale)
+pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+
+# ardrone_nav_core_module(<name> [DEPENDS <targets>...]): a static library from src/core/<name>/*.cpp.
+function(ardrone_nav_core_module name)
+  cmake_parse_arguments(ARG "" "" "DEPENDS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS "${ARDRONE_NAV_CORE_DIR}/src/core/${name}/*.cpp")
+  if(sources)
+    add_library(ardrone_nav_${name} STATIC ${sources})
+    set_target_properties(ardrone_nav_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    set(scope PUBLIC)
+  else()
+    add_library(ardrone_nav_${name} INTERFACE)  # a header-only module
+    set(scope INTERFACE)
+  endif()
+  target_include_directories(ardrone_nav_${name} ${scope} "${ARDRONE_NAV_CORE_DIR}/include")
+  target_compile_features(ardrone_nav_${name} ${scope} cxx_std_17)
+  target_link_libraries(ardrone_nav_${name} ${scope} ${ARG_DEPENDS})
+  set_property(GLOBAL APPEND PROPERTY ARDRONE_NAV_CORE_MODULES ardrone_nav_${name})
+endfunction()
+
+ardrone_nav_core_module(util)
+ardrone_nav_core_module(protocol DEPENDS ardrone_nav_util)
+ardrone_nav_core_module(video DEPENDS ardrone_nav_util PkgConfig::LIBAV opencv_core opencv_imgproc)
+ardrone_nav_core_module(net DEPENDS ardrone_nav_util PkgConfig::PCAP)
+
+# The whole core, for tools and benchmarks.
+add_library(ardrone_nav_core INTERFACE)
+get_property(_core_modules GLOBAL PROPERTY ARDRONE_NAV_CORE_MODULES)
+target_link_libraries(ardrone_nav_core INTERFACE ${_core_modules})
