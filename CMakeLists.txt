@@ -38,7 +38,7 @@ set(ARDRONE_NAV_TOOLS "")
 foreach(_tool_src ${_tool_sources})
   get_filename_component(_tool ${_tool_src} NAME_WE)
   add_executable(${_tool} ${_tool_src})
-  target_link_libraries(${_tool} ardrone_nav_core)
+  target_link_libraries(${_tool} ardrone_nav_core opencv_imgcodecs)
   list(APPEND ARDRONE_NAV_TOOLS ${_tool})
 endforeach()
 if(ARDRONE_NAV_TOOLS)
@@ -61,7 +61,7 @@ else()
 endif()
 
 # ---------------------------------------------------------------------------------------------------------------
-# Tests. gtest on the core: test/core/<module>/test_<name>.cpp -> test_<module>_<name>, linked to the whole core.
+# Tests. gtest on the core: test/core/<module>/test_<name>.cpp -> test_<module>_<name>, linked to its module.
 if(CATKIN_ENABLE_TESTING)
   file(GLOB _core_tests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/test/core/*/test_*.cpp")
   foreach(_test_src ${_core_tests})
@@ -71,13 +71,10 @@ if(CATKIN_ENABLE_TESTING)
     string(REGEX REPLACE "^test_" "" _test_name ${_test_name})
     set(_target test_${_test_module}_${_test_name})
     catkin_add_gtest(${_target} ${_test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${_target} ardrone_nav_core gtest_main)
+    target_link_libraries(${_target} ardrone_nav_${_test_module} opencv_imgcodecs gtest_main)
     target_compile_definitions(${_target} PRIVATE
       ARDRONE_NAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       ARDRONE_NAV_TOOLS_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
-    if(ARDRONE_NAV_TOOLS)
-      add_dependencies(${_target} ${ARDRONE_NAV_TOOLS})  # tests may run the tools on what they encode
-    endif()
   endforeach()
 
   # The core includes no header of any catkin package (and none of this package's generated messages).
