@@ -5,6 +5,7 @@
 # it that no core target links a catkin library, and test/check_core_ros_free.py checks the includes.
 #
 # Modules (dependencies point down):
+#   sim       the simulated AR.Drone 2.0: physics, sensors, firmware, world, renderer, link  -> protocol, video, net
 #   net       sockets, pcap captures with IPv4/TCP reassembly          -> util, libpcap
 #   video     PaVE framing, H.264 decoder/encoder on libavcodec         -> util, libav*, OpenCV
 #   protocol  AT commands, navdata                                      -> util
@@ -14,6 +15,7 @@ set(ARDRONE_NAV_CORE_DIR "${CMAKE_CURRENT_LIST_DIR}/..")
 
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavutil libswscale)
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
@@ -40,6 +42,8 @@ ardrone_nav_core_module(util)
 ardrone_nav_core_module(protocol DEPENDS ardrone_nav_util)
 ardrone_nav_core_module(video DEPENDS ardrone_nav_util PkgConfig::LIBAV opencv_core opencv_imgproc)
 ardrone_nav_core_module(net DEPENDS ardrone_nav_util PkgConfig::PCAP)
+ardrone_nav_core_module(sim DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net Eigen3::Eigen yaml-cpp
+                        opencv_core opencv_imgproc opencv_imgcodecs)
 
 # The whole core, for tools and benchmarks.
 add_library(ardrone_nav_core INTERFACE)
