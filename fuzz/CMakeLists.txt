@@ -1,0 +1,26 @@
+# libFuzzer targets for the decoders that read untrusted bytes. GCC has no libFuzzer, so this is a separate clang
+# build tree of the ROS-free core with ASan and UBSan; scripts/fuzz configures, builds and runs it.
+cmake_minimum_required(VERSION 3.16)
+project(ardrone_nav_fuzz LANGUAGES C CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+# Instrument the core for coverage and both sanitizers; only the fuzz targets link libFuzzer's main.
+set(_sanitize -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
+add_compile_options(${_sanitize} -fsanitize=fuzzer-no-link)
+add_link_options(-fsanitize=address,undefined)
+
+include(${CMAKE_CURRENT_LIST_DIR}/../cmake/ardrone_nav_core.cmake)
+
+# fuzz/fuzz_<name>.cpp -> fuzz_<name>
+file(GLOB _fuzzers CONFIGURE_DEPENDS "${CMAKE_CURRENT_LIST_DIR}/fuzz_*.cpp")
+foreach(_src ${_fuzzers})
+  get_filename_component(_name ${_src} NAME_WE)
+  add_executable(${_name} ${_src})
+  target_link_libraries(${_name} ardrone_nav_core)
+  target_link_options(${_name} PRIVATE -fsanitize=fuzzer)
+endforeach()
+
+# Seeds: valid inputs written by the core's own encoders (no binary files in the repo).
+add_executable(make_fuzz_seeds ${CMAKE_CURRENT_LIST_DIR}/make_fuzz_seeds.cpp)
+target_link_libraries(make_fuzz_seeds ardrone_nav_core)

@@ -1,0 +1,79 @@
+// Writes valid inputs for each fuzz target, made by the core's own drone-side encoders, into DIR/<target>/.
+// Usage: make_fuzz_seeds DIR
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+#include "ardrone_nav/core/protocol/at_commands.h"
+#include "ardrone_nav/core/protocol/navdata.h"
+#include "ardrone_nav/core/video/pave.h"
+
+using namespace ardrone_nav::core;
+
+namespace {
+
+void write(const std::string& dir, const std::string& name, const std::vector<std::uint8_t>& bytes) {
+  ::mkdir(dir.c_str(), 0755);
+  std::ofstream(dir + "/" + name, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                          static_cast<std::streamsize>(bytes.size()));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: make_fuzz_seeds DIR\n");
+    return 2;
+  }
+  const std::string root = argv[1];
+  ::mkdir(root.c_str(), 0755);
+
+  // navdata: bootstrap, demo and full packets with non-trivial values.
+  NavdataPacket p;
+  p.sequence = 7;
+  p.ardrone_state = 0x4f800c10u;
+  p.demo.altitude = 1234;
+  p.demo.psi = -91000.f;
+  p.demo.vx = 321.f;
+  p.time.time = (12u << 21) | 345678u;
+  std::vector<std::uint8_t> bytes;
+  encodeNavdata(p, kNavdataBootstrapMask, bytes);
+  write(root + "/fuzz_navdata", "bootstrap", bytes);
+  encodeNavdata(p, kNavdataDemoDefaultMask, bytes);
+  write(root + "/fuzz_navdata", "demo", bytes);
+  encodeNavdata(p, kNavdataFullMask, bytes);
+  write(root + "/fuzz_navdata", "full", bytes);
+
+  // PaVE: a stream of three frames, 64- and 68-byte headers, preceded by the chunking seed byte.
+  std::vector<std::uint8_t> stream{0x5a};
+  for (std::uint16_t header_size : {std::uint16_t{64}, std::uint16_t{68}}) {
+    PaveWriterConfig cfg;
+    cfg.header_size = header_size;
+    PaveWriter writer(cfg);
+    for (int i = 0; i < 2; ++i) {
+      PaveFrameInfo info;
+      info.frame_type = i == 0 ? PaveFrameType::kIdr : PaveFrameType::kP;
+      std::vector<std::uint8_t> payload(100 + 37 * i, static_cast<std::uint8_t>(i));
+      std::vector<std::uint8_t> frame;
+      if (writer.write(info, payload.data(), payload.size(), frame)) stream.insert(stream.end(), frame.begin(), frame.end());
+    }
+  }
+  write(root + "/fuzz_pave", "stream", stream);
+
+  // AT: what a driver sends.
+  AtEncoder enc;
+  enc.configIds("ad1efdac", "992f7f4f", "510acf97");
+  enc.config("general:navdata_demo", "FALSE");
+  enc.ctrl(kCtrlAck);
+  enc.takeoff();
+  enc.pcmd(kPcmdProgressive, -0.8f, 0.5f, -0.5f, 0.25f);
+  enc.pcmdMag(kPcmdProgressive, 0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f);
+  enc.comwdg();
+  enc.calib(0);
+  const auto dg = enc.datagram(0);
+  write(root + "/fuzz_at", "driver", std::vector<std::uint8_t>(dg.begin(), dg.end()));
+  return 0;
+}
