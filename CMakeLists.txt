@@ -14,8 +14,34 @@ if(ARDRONE_NAV_WERROR)
   add_compile_options(-Werror)
 endif()
 
-find_package(catkin REQUIRED)
-catkin_package(INCLUDE_DIRS include)
+# ROS layer: everything below the core. The core itself (cmake/ardrone_nav_core.cmake) never sees these.
+set(ARDRONE_NAV_CATKIN_COMPONENTS
+  roscpp nodelet pluginlib std_msgs std_srvs geometry_msgs sensor_msgs nav_msgs rosgraph_msgs
+  visualization_msgs diagnostic_msgs tf2 tf2_ros tf2_geometry_msgs image_transport camera_info_manager cv_bridge
+  diagnostic_updater dynamic_reconfigure message_generation rosbag)
+find_package(catkin REQUIRED COMPONENTS ${ARDRONE_NAV_CATKIN_COMPONENTS})
+
+# Messages, services and dynamic_reconfigure configs: every file in msg/, srv/, cfg/.
+file(GLOB _msg_files RELATIVE "${PROJECT_SOURCE_DIR}/msg" CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/msg/*.msg")
+file(GLOB _srv_files RELATIVE "${PROJECT_SOURCE_DIR}/srv" CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/srv/*.srv")
+file(GLOB _cfg_files CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/cfg/*.cfg")
+if(_msg_files)
+  add_message_files(FILES ${_msg_files})
+endif()
+if(_srv_files)
+  add_service_files(FILES ${_srv_files})
+endif()
+if(_msg_files OR _srv_files)
+  generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs nav_msgs)
+endif()
+if(_cfg_files)
+  generate_dynamic_reconfigure_options(${_cfg_files})
+endif()
+
+catkin_package(
+  INCLUDE_DIRS include
+  CATKIN_DEPENDS message_runtime roscpp nodelet std_msgs std_srvs geometry_msgs sensor_msgs nav_msgs
+                 visualization_msgs tf2_ros image_transport camera_info_manager dynamic_reconfigure)
 
 # ---------------------------------------------------------------------------------------------------------------
 # The ROS-free core (see cmake/ardrone_nav_core.cmake), then the proof that it stays ROS-free at link level.
@@ -30,6 +56,48 @@ foreach(_module ${_core_modules})
     endif()
   endforeach()
 endforeach()
+
+# ---------------------------------------------------------------------------------------------------------------
+# The ROS layer. src/ros/*.cpp: glue shared by the nodelets and nodes (conversions, parameters) -> ardrone_nav_ros.
+# src/nodelets/*.cpp: the nodelets (wiring only), one plugin library registered in nodelet_plugins.xml.
+# src/sim/ardrone_sim_node.cpp: the simulator process.
+set(_ros_generated_targets ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
+file(GLOB _ros_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/ros/*.cpp")
+if(_ros_sources)
+  add_library(ardrone_nav_ros ${_ros_sources})
+  target_include_directories(ardrone_nav_ros PUBLIC include ${catkin_INCLUDE_DIRS})
+  target_link_libraries(ardrone_nav_ros PUBLIC ardrone_nav_core ${catkin_LIBRARIES})
+  foreach(_gen ${_ros_generated_targets})
+    if(TARGET ${_gen})
+      add_dependencies(ardrone_nav_ros ${_gen})
+    endif()
+  endforeach()
+  set(_ros_glue ardrone_nav_ros)
+endif()
+file(GLOB _nodelet_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/nodelets/*.cpp")
+if(_nodelet_sources)
+  add_library(ardrone_nav_nodelets ${_nodelet_sources})
+  target_include_directories(ardrone_nav_nodelets PUBLIC include ${catkin_INCLUDE_DIRS})
+  target_link_libraries(ardrone_nav_nodelets ${_ros_glue} ardrone_nav_core ${catkin_LIBRARIES})
+  foreach(_gen ${_ros_generated_targets})
+    if(TARGET ${_gen})
+      add_dependencies(ardrone_nav_nodelets ${_gen})
+    endif()
+  endforeach()
+  install(TARGETS ardrone_nav_nodelets LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+  install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+endif()
+if(EXISTS "${PROJECT_SOURCE_DIR}/src/sim/ardrone_sim_node.cpp")
+  add_executable(ardrone_sim src/sim/ardrone_sim_node.cpp)
+  target_include_directories(ardrone_sim PRIVATE include ${catkin_INCLUDE_DIRS})
+  target_link_libraries(ardrone_sim ${_ros_glue} ardrone_nav_core ${catkin_LIBRARIES})
+  foreach(_gen ${_ros_generated_targets})
+    if(TARGET ${_gen})
+      add_dependencies(ardrone_sim ${_gen})
+    endif()
+  endforeach()
+  install(TARGETS ardrone_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
 
 # ---------------------------------------------------------------------------------------------------------------
 # Command-line tools (src/tools/<name>.cpp -> <name>), installed next to the nodes.
@@ -80,6 +148,26 @@ if(CATKIN_ENABLE_TESTING)
   # The core includes no header of any catkin package (and none of this package's generated messages).
   add_test(NAME core_ros_free
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/check_core_ros_free.py --source-dir ${PROJECT_SOURCE_DIR})
+
+  # rostest: test/ros/*.test, with their C++ test nodes test/ros/<name>.cpp (gtest, linked to the ROS layer).
+  find_package(rostest REQUIRED)
+  file(GLOB _rostest_nodes CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/test/ros/*.cpp")
+  foreach(_node_src ${_rostest_nodes})
+    get_filename_component(_node ${_node_src} NAME_WE)
+    add_executable(${_node} EXCLUDE_FROM_ALL ${_node_src})
+    target_include_directories(${_node} PRIVATE include ${catkin_INCLUDE_DIRS} ${GTEST_INCLUDE_DIRS})
+    target_link_libraries(${_node} ${_ros_glue} ardrone_nav_core ${catkin_LIBRARIES} gtest)
+    foreach(_gen ${_ros_generated_targets})
+      if(TARGET ${_gen})
+        add_dependencies(${_node} ${_gen})
+      endif()
+    endforeach()
+    add_dependencies(tests ${_node})
+  endforeach()
+  file(GLOB _rostests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/test/ros/*.test")
+  foreach(_rostest ${_rostests})
+    add_rostest(${_rostest})
+  endforeach()
 
   # The command-line tools against real encoded input: exit codes and messages.
   add_test(NAME tools_cli

@@ -12,12 +12,42 @@
 
   <buildtool_depend>catkin</buildtool_depend>
 
+  <!-- the ROS layer: nodelets, the simulator node, messages -->
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
+  <depend>roscpp</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>std_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>rosgraph_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>diagnostic_msgs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>tf2</depend>
+  <depend>tf2_ros</depend>
+  <depend>tf2_geometry_msgs</depend>
+  <depend>image_transport</depend>
+  <depend>camera_info_manager</depend>
+  <depend>cv_bridge</depend>
+  <depend>dynamic_reconfigure</depend>
+  <depend>rosbag</depend>
+
   <!-- the ROS-free core -->
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>ffmpeg</depend>
   <depend>libpcap</depend>
+  <depend>yaml-cpp</depend>
 
   <test_depend>gtest</test_depend>
   <test_depend>benchmark</test_depend>
+  <test_depend>rostest</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>
