@@ -3,6 +3,7 @@
 
 ARDRONE_NAV_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 ARDRONE_NAV_WS=${ARDRONE_NAV_WS:-$ARDRONE_NAV_ROOT/.ws}
+export ARDRONE_NAV_WS                    # the simulator finds the extracted textures in $ARDRONE_NAV_WS/textures
 ARDRONE_NAV_BIN=$ARDRONE_NAV_WS/devel/lib/ardrone_nav
 export ROS_HOSTNAME=localhost           # roslaunch dies on an unresolvable hostname; keeps traffic on loopback
 export ROS_HOME=$ARDRONE_NAV_WS/ros_home  # logs stay in the workspace, not in ~/.ros
@@ -25,6 +26,8 @@ ardrone_nav_build() {
     echo "build failed; the whole log is $ARDRONE_NAV_WS/build.log" >&2
     return 1
   }
+  # The default world's textures that Debian ships inside zip archives (idempotent, quick when present).
+  /usr/bin/python3 "$ARDRONE_NAV_ROOT/scripts/extract_textures.py" --out "$ARDRONE_NAV_WS/textures" > /dev/null
   # shellcheck disable=SC1091
   source "$ARDRONE_NAV_WS/devel/setup.bash"
 }
