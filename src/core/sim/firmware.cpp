@@ -351,7 +351,6 @@ bool Firmware::buildNavdata(double t, double battery_fraction, NavdataPacket& pa
   }
   packet.ardrone_state = stateBits(t);
   packet.sequence = ++navdata_sequence_;
-  packet.vision_defined = (packet.ardrone_state & bit(NavdataState::Flying)) != 0 ? 1 : 0;
   packet.demo.ctrl_state = ctrlState();
   packet.demo.vbat_flying_percentage =
       static_cast<std::uint32_t>(std::lround(std::clamp(battery_fraction, 0.0, 1.0) * 100.0));

@@ -249,6 +249,8 @@ void Simulator::tick() {
     next_navdata_time_ = t_next;
   } else if (t_next + 1e-9 >= next_navdata_time_) {
     next_navdata_time_ = std::max(next_navdata_time_ + firmware_.navdataPeriod(), t_next);
+    // vision_defined: the bottom camera's velocity is from vision (not the drag model) while flying.
+    packet_.vision_defined = sensors_.readings().vision_valid && !physics_.truth().on_ground ? 1 : 0;
     if (firmware_.buildNavdata(t_next, physics_.truth().battery_fraction, packet_, wire_)) {
       std::optional<double> at;
       {

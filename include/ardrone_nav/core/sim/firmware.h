@@ -121,8 +121,8 @@ class Firmware {
   /// Where navdata goes (valid when navdataMode() != Off).
   const Endpoint& navdataClient() const { return navdata_client_; }
   /**
-   * @brief Writes the header, state bits, ctrl_state and battery into `packet` (whose sensor fields the
-   * caller has filled), encodes it with the current mode's option mask into `out`, and counts it.
+   * @brief Writes the header, state bits, ctrl_state and battery into `packet` (whose sensor fields and
+   * vision_defined the caller has filled), encodes it with the current mode's option mask into `out`, and counts it.
    * @return false when no navdata is to be sent (mode Off).
    */
   bool buildNavdata(double t, double battery_fraction, NavdataPacket& packet, std::vector<std::uint8_t>& out);
