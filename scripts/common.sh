@@ -18,10 +18,10 @@ ardrone_nav_build() {
   mkdir -p "$ARDRONE_NAV_WS/devel/lib/python3/dist-packages"
   local jobs
   jobs=$(nproc 2>/dev/null || echo 2)
-  (cd "$ARDRONE_NAV_WS" && catkin_make --cmake-args \
+  (cd "$ARDRONE_NAV_WS" && catkin_make -j"$jobs" "${targets[@]}" \
       -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \
-      -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON -DARDRONE_NAV_WERROR=ON \
-      -- -j"$jobs" "${targets[@]}") > "$ARDRONE_NAV_WS/build.log" 2>&1 || {
+      -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON -DARDRONE_NAV_WERROR=ON) \
+      > "$ARDRONE_NAV_WS/build.log" 2>&1 || {
     tail -n 60 "$ARDRONE_NAV_WS/build.log"
     echo "build failed; the whole log is $ARDRONE_NAV_WS/build.log" >&2
     return 1
