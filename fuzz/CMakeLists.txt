@@ -12,15 +12,27 @@ add_link_options(-fsanitize=address,undefined)
 
 include(${CMAKE_CURRENT_LIST_DIR}/../cmake/ardrone_nav_core.cmake)
 
-# fuzz/fuzz_<name>.cpp -> fuzz_<name>
+# fuzz/fuzz_<name>.cpp -> fuzz_<name>, linked to the one core module it exercises (so that only those build).
+set(_fuzz_module_at protocol)
+set(_fuzz_module_navdata protocol)
+set(_fuzz_module_pave video)
+set(_fuzz_module_pcap net)
+set(_fuzz_module_net_frames net)
 file(GLOB _fuzzers CONFIGURE_DEPENDS "${CMAKE_CURRENT_LIST_DIR}/fuzz_*.cpp")
+set(ARDRONE_NAV_FUZZERS "")
 foreach(_src ${_fuzzers})
   get_filename_component(_name ${_src} NAME_WE)
+  string(REGEX REPLACE "^fuzz_" "" _short ${_name})
+  if(NOT DEFINED _fuzz_module_${_short})
+    message(FATAL_ERROR "fuzz/CMakeLists.txt: say which core module ${_name} exercises (_fuzz_module_${_short})")
+  endif()
   add_executable(${_name} ${_src})
-  target_link_libraries(${_name} ardrone_nav_core)
+  target_link_libraries(${_name} ardrone_nav_${_fuzz_module_${_short}})
   target_link_options(${_name} PRIVATE -fsanitize=fuzzer)
+  list(APPEND ARDRONE_NAV_FUZZERS ${_name})
 endforeach()
 
 # Seeds: valid inputs written by the core's own encoders (no binary files in the repo).
 add_executable(make_fuzz_seeds ${CMAKE_CURRENT_LIST_DIR}/make_fuzz_seeds.cpp)
-target_link_libraries(make_fuzz_seeds ardrone_nav_core)
+target_link_libraries(make_fuzz_seeds ardrone_nav_protocol ardrone_nav_video ardrone_nav_net)
+add_custom_target(fuzzers DEPENDS ${ARDRONE_NAV_FUZZERS} make_fuzz_seeds)

@@ -7,6 +7,8 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "ardrone_nav/core/net/packet_builder.h"
+#include "ardrone_nav/core/net/pcap_writer.h"
 #include "ardrone_nav/core/protocol/at_commands.h"
 #include "ardrone_nav/core/protocol/navdata.h"
 #include "ardrone_nav/core/video/pave.h"
@@ -75,5 +77,35 @@ int main(int argc, char** argv) {
   enc.calib(0);
   const auto dg = enc.datagram(0);
   write(root + "/fuzz_at", "driver", std::vector<std::uint8_t>(dg.begin(), dg.end()));
+
+  // pcap: a full-mode navdata datagram in two IPv4 fragments (out of order) and the start of a video stream.
+  const Endpoint drone_nav(0xc0a80101u, 5554), laptop(0xc0a80102u, 40000), drone_video(0xc0a80101u, 5555);
+  std::vector<std::uint8_t> full;
+  encodeNavdata(p, kNavdataFullMask, full);
+  Ipv4HeaderFields ip;
+  ip.source = drone_nav.address;
+  ip.destination = laptop.address;
+  ip.identification = 77;
+  auto fragments = fragmentIpv4(ip, buildUdp(drone_nav, laptop, full.data(), full.size()));
+  PcapWriter capture = PcapWriter::inMemory(LinkType::kEthernet);
+  for (auto it = fragments.rbegin(); it != fragments.rend(); ++it) capture.writeIpv4(1.0, *it);
+  Ipv4HeaderFields tcp_ip = ip;
+  tcp_ip.protocol = kIpProtocolTcp;
+  const std::vector<std::uint8_t> video(stream.begin() + 1, stream.end());
+  capture.writeIpv4(1.1, buildIpv4(tcp_ip, buildTcp(drone_video, laptop, 1000, 1, kTcpSyn, nullptr, 0)));
+  capture.writeIpv4(1.2, buildIpv4(tcp_ip, buildTcp(drone_video, laptop, 1001, 1, kTcpAck, video.data(),
+                                                    std::min<std::size_t>(video.size(), 1400))));
+  write(root + "/fuzz_pcap", "navdata_video", capture.bytes());
+
+  // net frames: link type Ethernet (index 2), then {time step, uint16 LE length, frame} records.
+  std::vector<std::uint8_t> frames{2};
+  for (const auto& f : fragments) {
+    const auto framed = wrapLinkLayer(LinkType::kEthernet, f);
+    frames.push_back(1);
+    frames.push_back(static_cast<std::uint8_t>(framed.size() & 0xff));
+    frames.push_back(static_cast<std::uint8_t>(framed.size() >> 8));
+    frames.insert(frames.end(), framed.begin(), framed.end());
+  }
+  write(root + "/fuzz_net_frames", "fragments", frames);
   return 0;
 }
