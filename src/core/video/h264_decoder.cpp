@@ -8,6 +8,8 @@
 #include <string>
 #include <utility>
 
+#include "libav_util.h"
+
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavutil/error.h>
@@ -21,23 +23,10 @@ namespace core {
 
 namespace {
 
-// RAII owners of the libav objects (the fuzzers run under LeakSanitizer).
-struct CodecContextFree {
-  void operator()(AVCodecContext* p) const { avcodec_free_context(&p); }
-};
-struct PacketFree {
-  void operator()(AVPacket* p) const { av_packet_free(&p); }
-};
-struct FrameFree {
-  void operator()(AVFrame* p) const { av_frame_free(&p); }
-};
-struct SwsFree {
-  void operator()(SwsContext* p) const { sws_freeContext(p); }
-};
-using CodecContextPtr = std::unique_ptr<AVCodecContext, CodecContextFree>;
-using PacketPtr = std::unique_ptr<AVPacket, PacketFree>;
-using FramePtr = std::unique_ptr<AVFrame, FrameFree>;
-using SwsContextPtr = std::unique_ptr<SwsContext, SwsFree>;
+using libav::CodecContextPtr;
+using libav::FramePtr;
+using libav::PacketPtr;
+using libav::SwsContextPtr;
 
 }  // namespace
 
@@ -152,12 +141,6 @@ AVPixelFormat unJ(AVPixelFormat format, bool& full_range) {
   }
 }
 
-std::string avError(int err) {
-  char buf[AV_ERROR_MAX_STRING_SIZE] = {0};
-  av_strerror(err, buf, sizeof(buf));
-  return buf;
-}
-
 }  // namespace
 
 struct H264Decoder::Impl {
@@ -209,7 +192,7 @@ struct H264Decoder::Impl {
     ctx->flags |= AV_CODEC_FLAG_LOW_DELAY;
     const int err = avcodec_open2(ctx.get(), codec, nullptr);
     if (err < 0) {
-      init_error = {H264ErrorCode::kInitFailed, 0, "avcodec_open2(h264) failed: " + avError(err)};
+      init_error = {H264ErrorCode::kInitFailed, 0, "avcodec_open2(h264) failed: " + libav::errorText(err)};
       ctx.reset();
       return;
     }
@@ -304,7 +287,7 @@ struct H264Decoder::Impl {
     if (err < 0) {
       ++stats.decode_errors;
       return fail(H264ErrorCode::kDecodeFailed, "libavcodec rejected frame " + std::to_string(info.frame_number) +
-                                                    ": " + avError(err));
+                                                    ": " + libav::errorText(err));
     }
     bool got = false;
     bool corrupt = false;
@@ -320,7 +303,7 @@ struct H264Decoder::Impl {
       ++stats.decode_errors;
       av_frame_unref(picture.get());
       return fail(H264ErrorCode::kDecodeFailed,
-                  "libavcodec failed on frame " + std::to_string(info.frame_number) + ": " + avError(err));
+                  "libavcodec failed on frame " + std::to_string(info.frame_number) + ": " + libav::errorText(err));
     }
     if (!got) {
       // A slice that produced nothing cannot serve as a reference: an IDR that did so does not end the wait.

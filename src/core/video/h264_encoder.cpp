@@ -8,6 +8,8 @@
 #include <string>
 #include <utility>
 
+#include "libav_util.h"
+
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavutil/dict.h>
@@ -22,19 +24,6 @@ namespace core {
 
 namespace {
 
-// RAII owners of the libav objects (the fuzzers and tests run under LeakSanitizer).
-struct CodecContextFree {
-  void operator()(AVCodecContext* p) const { avcodec_free_context(&p); }
-};
-struct PacketFree {
-  void operator()(AVPacket* p) const { av_packet_free(&p); }
-};
-struct FrameFree {
-  void operator()(AVFrame* p) const { av_frame_free(&p); }
-};
-struct SwsFree {
-  void operator()(SwsContext* p) const { sws_freeContext(p); }
-};
 struct DictGuard {
   AVDictionary* dict = nullptr;
   ~DictGuard() { av_dict_free(&dict); }
@@ -43,12 +32,6 @@ struct DictGuard {
 struct PacketUnref {
   void operator()(AVPacket* p) const { av_packet_unref(p); }
 };
-
-std::string avError(int err) {
-  char buf[AV_ERROR_MAX_STRING_SIZE] = {0};
-  av_strerror(err, buf, sizeof(buf));
-  return buf;
-}
 
 int roundUpToMacroblock(int n) { return (n + 15) & ~15; }
 
@@ -75,10 +58,10 @@ struct H264Encoder::Impl {
   int coded_height = 0;
   bool ok = false;
   H264Error init_error{H264ErrorCode::kInitFailed, 0, "encoder not initialised"};
-  std::unique_ptr<AVCodecContext, CodecContextFree> ctx;
-  std::unique_ptr<AVFrame, FrameFree> frame;
-  std::unique_ptr<AVPacket, PacketFree> packet;
-  std::unique_ptr<SwsContext, SwsFree> bgr_to_yuv;
+  libav::CodecContextPtr ctx;
+  libav::FramePtr frame;
+  libav::PacketPtr packet;
+  libav::SwsContextPtr bgr_to_yuv;
   std::int64_t next_index = 0;
   bool force_idr = false;
   bool chroma_neutral = false;  ///< chroma planes hold 128 from a previous grey frame
@@ -153,7 +136,7 @@ struct H264Encoder::Impl {
                 "threads=1:sliced-threads=0:slices=1:repeat-headers=1:annexb=1:aud=0:scenecut=0", 0);
     const int err = avcodec_open2(ctx.get(), codec, &options.dict);
     if (err < 0) {
-      openFailed("avcodec_open2(libx264, preset " + config.preset + ") failed: " + avError(err));
+      openFailed("avcodec_open2(libx264, preset " + config.preset + ") failed: " + libav::errorText(err));
       return;
     }
     // avcodec_open2 leaves the options it did not use in the dictionary: a typo must not pass silently.
@@ -231,7 +214,7 @@ struct H264Encoder::Impl {
     frame->pts = next_index;
     frame->pict_type = force_idr ? AV_PICTURE_TYPE_I : AV_PICTURE_TYPE_NONE;
     int err = avcodec_send_frame(ctx.get(), frame.get());
-    if (err < 0) return fail(H264ErrorCode::kEncodeFailed, "avcodec_send_frame failed: " + avError(err));
+    if (err < 0) return fail(H264ErrorCode::kEncodeFailed, "avcodec_send_frame failed: " + libav::errorText(err));
     force_idr = false;
     const std::int64_t index = next_index++;
 
@@ -240,7 +223,7 @@ struct H264Encoder::Impl {
       return fail(H264ErrorCode::kEncodeFailed,
                   "libx264 held frame " + std::to_string(index) + " back: zerolatency should output every frame");
     }
-    if (err < 0) return fail(H264ErrorCode::kEncodeFailed, "avcodec_receive_packet failed: " + avError(err));
+    if (err < 0) return fail(H264ErrorCode::kEncodeFailed, "avcodec_receive_packet failed: " + libav::errorText(err));
     const std::unique_ptr<AVPacket, PacketUnref> unref_at_exit(packet.get());
 
     H264EncodedFrame out;
