@@ -140,7 +140,7 @@ if(CATKIN_ENABLE_TESTING)
     string(REGEX REPLACE "^test_" "" _test_name ${_test_name})
     set(_target test_${_test_module}_${_test_name})
     catkin_add_gtest(${_target} ${_test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    target_link_libraries(${_target} ardrone_nav_${_test_module} opencv_imgcodecs gtest_main)
+    target_link_libraries(${_target} ardrone_nav_${_test_module} opencv_imgcodecs opencv_calib3d gtest_main)
     target_compile_definitions(${_target} PRIVATE
       ARDRONE_NAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       ARDRONE_NAV_TOOLS_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
