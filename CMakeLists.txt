@@ -125,6 +125,11 @@ if(benchmark_FOUND)
     target_link_libraries(${_bench} ardrone_nav_core opencv_imgcodecs benchmark::benchmark)
     target_compile_definitions(${_bench} PRIVATE ARDRONE_NAV_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endforeach()
+  # The driver's figures run up to the ROS messages it publishes (navdata -> ardrone_nav/Navdata, frames ->
+  # sensor_msgs/Image), so that benchmark links the ROS glue too.
+  if(TARGET bench_driver AND TARGET ardrone_nav_ros)
+    target_link_libraries(bench_driver ardrone_nav_ros)
+  endif()
 else()
   message(WARNING "Google Benchmark (libbenchmark-dev) not found: benchmarks are not built")
 endif()
@@ -174,4 +179,10 @@ if(CATKIN_ENABLE_TESTING)
   add_test(NAME tools_cli
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_tools_cli.py
                    --tools-dir ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+
+  # flightplan_check on every plan in flightplans/ (all valid) and on broken plans (every error, exit status 1).
+  add_test(NAME flightplan_check
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_flightplan_check.py
+                   --tool ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}/flightplan_check
+                   --plans ${PROJECT_SOURCE_DIR}/flightplans)
 endif()

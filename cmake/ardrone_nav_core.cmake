@@ -5,6 +5,12 @@
 # it that no core target links a catkin library, and test/check_core_ros_free.py checks the includes.
 #
 # Modules (dependencies point down):
+#   driver    the AR.Drone 2.0 driver: Link (live/replay/memory), commands, CONFIG handshake, clock mapping,
+#             supervision, dead reckoning                              -> protocol, video, net
+#   estimation  the state estimator: the 10-state EKF with delay compensation, metric scale, model calibration
+#             (uses the driver's dead reckoning for its odometry-only path)  -> driver, Eigen
+#   plan      the flight language (parser, executor) and the autopilot that runs it  -> control
+#   control   position PIDs in the body frame, the autopilot's safety state machine -> util
 #   sim       the simulated AR.Drone 2.0: physics, sensors, firmware, world, renderer, link  -> protocol, video, net
 #   net       sockets, pcap captures with IPv4/TCP reassembly          -> util, libpcap
 #   video     PaVE framing, H.264 decoder/encoder on libavcodec         -> util, libav*, OpenCV
@@ -44,6 +50,10 @@ ardrone_nav_core_module(video DEPENDS ardrone_nav_util PkgConfig::LIBAV opencv_c
 ardrone_nav_core_module(net DEPENDS ardrone_nav_util PkgConfig::PCAP)
 ardrone_nav_core_module(sim DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net Eigen3::Eigen yaml-cpp
                         opencv_core opencv_imgproc opencv_imgcodecs)
+ardrone_nav_core_module(driver DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net)
+ardrone_nav_core_module(estimation DEPENDS ardrone_nav_util ardrone_nav_driver Eigen3::Eigen)
+ardrone_nav_core_module(control DEPENDS ardrone_nav_util Eigen3::Eigen)
+ardrone_nav_core_module(plan DEPENDS ardrone_nav_control ardrone_nav_util)
 
 # The whole core, for tools and benchmarks.
 add_library(ardrone_nav_core INTERFACE)

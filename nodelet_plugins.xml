@@ -1,0 +1,16 @@
+<library path="lib/libardrone_nav_nodelets">
+  <class name="ardrone_nav/Driver" type="ardrone_nav::DriverNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      The AR.Drone 2.0 link (or the simulator's): AT commands from cmd_vel and ardrone/takeoff, land, reset;
+      navdata, imu, mag, odometry, images and the link status with its round trip (docs/driver.md).
+    </description>
+  </class>
+  <class name="ardrone_nav/Autopilot" type="ardrone_nav::AutopilotNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      The flight language (tum_ardrone's command set, validated whole, with extensions) and the position PIDs on
+      estimator/predicted: cmd_vel at 100 Hz while active, takeoff/land, status, target marker, services
+      autopilot/command, load_plan, goto, start, stop, clear, takeoff, land, hover; stale-state, link-loss,
+      geofence and low-battery fallbacks (docs/autopilot.md).
+    </description>
+  </class>
+</library>
