@@ -1,0 +1,224 @@
+// ardrone_nav/Autopilot: the flight language and the position controller in ROS. Wiring only: the parameters are
+// read and validated by readAutopilotParameters(), everything else is core::Autopilot's (plan/autopilot.h), whose
+// methods are called under one lock from every callback (the manager may run them on several threads). Tracker
+// and estimator services are called by the ServiceWorker's own thread. Topics, services, parameters:
+// docs/autopilot.md.
+#include <memory>
+#include <mutex>
+
+#include <boost/make_shared.hpp>
+
+#include <dynamic_reconfigure/server.h>
+#include <nav_msgs/Odometry.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <std_msgs/Empty.h>
+#include <std_srvs/Trigger.h>
+#include <visualization_msgs/Marker.h>
+
+#include "ardrone_nav/AutopilotCommand.h"
+#include "ardrone_nav/AutopilotConfig.h"
+#include "ardrone_nav/AutopilotStatus.h"
+#include "ardrone_nav/Goto.h"
+#include "ardrone_nav/LinkStatus.h"
+#include "ardrone_nav/LoadPlan.h"
+#include "ardrone_nav/Navdata.h"
+#include "ardrone_nav/ros/autopilot_ros.h"
+
+namespace ardrone_nav {
+
+class AutopilotNodelet : public nodelet::Nodelet {
+ public:
+  ~AutopilotNodelet() override {
+    // Nothing new comes in, then the worker (which reports into the autopilot) is joined, then the rest goes.
+    control_timer_.stop();
+    status_timer_.stop();
+    for (ros::Subscriber* s : {&state_sub_, &navdata_sub_, &link_sub_}) s->shutdown();
+    for (ros::ServiceServer& s : services_) s.shutdown();
+    worker_.reset();
+  }
+
+ private:
+  using Lock = std::lock_guard<std::mutex>;
+
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    try {
+      params_ = readAutopilotParameters(pnh);
+    } catch (const std::exception& e) {
+      NODELET_FATAL("%s", e.what());
+      throw;  // the manager reports the load as failed: no autopilot with a bad configuration
+    }
+    worker_ = std::make_unique<ServiceWorker>(nh, params_.service_check_period,
+                                              [this](core::Severity s, const std::string& text) {
+                                                Lock lock(mutex_);
+                                                if (autopilot_) autopilot_->report(s, text);
+                                              });
+    {
+      Lock lock(mutex_);  // the worker's thread may already be reporting
+      autopilot_ = std::make_unique<core::Autopilot>(params_.core, worker_.get());
+    }
+    if (!params_.plan.empty()) {
+      core::Reply r;
+      {
+        Lock lock(mutex_);
+        r = autopilot_->loadPlanFile(params_.plan, false, ros::Time::now().toSec());
+      }
+      if (!r.success) {
+        NODELET_FATAL("~plan %s: %s", params_.plan.c_str(), r.message.c_str());
+        throw std::runtime_error("~plan is not a valid plan");
+      }
+    }
+
+    cmd_vel_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 1);
+    takeoff_pub_ = nh.advertise<std_msgs::Empty>("ardrone/takeoff", 1);
+    land_pub_ = nh.advertise<std_msgs::Empty>("ardrone/land", 1);
+    status_pub_ = nh.advertise<AutopilotStatus>("autopilot/status", 1);
+    target_pub_ = nh.advertise<visualization_msgs::Marker>("autopilot/target", 2);
+
+    // Queue 1 and no Nagle on the predicted state: only the newest one is worth controlling on.
+    state_sub_ = nh.subscribe<nav_msgs::Odometry>(
+        "estimator/predicted", 1,
+        [this](const nav_msgs::Odometry::ConstPtr& m) {
+          const core::DroneState s = droneStateFromOdometry(*m);
+          Lock lock(mutex_);
+          autopilot_->onState(s, ros::Time::now().toSec());
+        },
+        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+    navdata_sub_ = nh.subscribe<Navdata>("ardrone/navdata", 1, [this](const Navdata::ConstPtr& m) {
+      Lock lock(mutex_);
+      autopilot_->onFlightState(flightStateFromNavdata(*m));
+      autopilot_->onBattery(m->batteryPercent, ros::Time::now().toSec());
+    });
+    link_sub_ = nh.subscribe<LinkStatus>("ardrone/link_status", 1, [this](const LinkStatus::ConstPtr& m) {
+      Lock lock(mutex_);
+      autopilot_->onLink(linkStatusFromMessage(*m));
+    });
+
+    services_.push_back(nh.advertiseService<AutopilotCommand::Request, AutopilotCommand::Response>(
+        "autopilot/command", [this](AutopilotCommand::Request& req, AutopilotCommand::Response& res) {
+          return answer(res, [&](double now) { return autopilot_->command(req.lines, now); });
+        }));
+    services_.push_back(nh.advertiseService<LoadPlan::Request, LoadPlan::Response>(
+        "autopilot/load_plan", [this](LoadPlan::Request& req, LoadPlan::Response& res) {
+          if (req.path.empty() == req.text.empty()) {
+            res.success = false;
+            res.message = "give exactly one of path and text";
+            return true;
+          }
+          return answer(res, [&](double now) {
+            return req.path.empty() ? autopilot_->loadPlanText(req.text, req.append, now)
+                                    : autopilot_->loadPlanFile(req.path, req.append, now);
+          });
+        }));
+    services_.push_back(nh.advertiseService<Goto::Request, Goto::Response>(
+        "autopilot/goto", [this](Goto::Request& req, Goto::Response& res) {
+          return answer(res, [&](double now) {
+            return autopilot_->gotoMap({req.x, req.y, req.z, req.yaw}, req.append, now);
+          });
+        }));
+    trigger("autopilot/start", &core::Autopilot::start);
+    trigger("autopilot/stop", &core::Autopilot::stop);
+    trigger("autopilot/clear", &core::Autopilot::clear);
+    trigger("autopilot/takeoff", &core::Autopilot::takeoff);
+    trigger("autopilot/land", &core::Autopilot::land);
+    trigger("autopilot/hover", &core::Autopilot::hover);
+
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<AutopilotConfig>>(reconfigure_mutex_, pnh);
+    reconfigure_->setCallback([this](AutopilotConfig& config, std::uint32_t) {
+      Lock lock(mutex_);
+      autopilot_->setGains(gainsFromConfig(config));
+    });
+
+    control_timer_ = nh.createTimer(ros::Duration(1.0 / params_.rate), [this](const ros::TimerEvent&) { tick(); });
+    status_timer_ = nh.createTimer(ros::Duration(1.0 / params_.status_rate),
+                                   [this](const ros::TimerEvent&) { publishStatus(); });
+    NODELET_INFO("autopilot ready (stopped): %.0f Hz, state timeout %.0f ms, geofence %s",
+                 params_.rate, 1e3 * params_.core.safety.state_timeout,
+                 params_.core.safety.geofence.describe().c_str());
+  }
+
+  /// A request to the core under the lock; the reply becomes the response (and the log line).
+  template <typename Response, typename F>
+  bool answer(Response& res, F request) {
+    core::Reply r;
+    {
+      Lock lock(mutex_);
+      r = request(ros::Time::now().toSec());
+    }
+    res.success = r.success;
+    res.message = r.message;
+    if (!r.success) NODELET_WARN("refused: %s", r.message.c_str());
+    return true;
+  }
+
+  void trigger(const std::string& name, core::Reply (core::Autopilot::*method)(double)) {
+    services_.push_back(nh().advertiseService<std_srvs::Trigger::Request, std_srvs::Trigger::Response>(
+        name, [this, method](std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+          return answer(res, [&](double now) { return (autopilot_.get()->*method)(now); });
+        }));
+  }
+
+  ros::NodeHandle& nh() { return getNodeHandle(); }
+
+  void tick() {
+    core::AutopilotOutput out;
+    {
+      Lock lock(mutex_);
+      out = autopilot_->tick(ros::Time::now().toSec());
+    }
+    for (const core::PlanEvent& e : out.events) {
+      switch (e.severity) {
+        case core::Severity::Info: NODELET_INFO("%s", e.text.c_str()); break;
+        case core::Severity::Warning: NODELET_WARN("%s", e.text.c_str()); break;
+        case core::Severity::Error: NODELET_ERROR("%s", e.text.c_str()); break;
+      }
+    }
+    for (core::ActionType a : out.actions) {
+      if (a == core::ActionType::Takeoff) {
+        takeoff_pub_.publish(std_msgs::Empty());
+      } else if (a == core::ActionType::Land) {
+        land_pub_.publish(std_msgs::Empty());
+      } else {
+        worker_->call(a);
+      }
+    }
+    if (out.publish) cmd_vel_pub_.publish(boost::make_shared<geometry_msgs::Twist>(toTwist(out.command)));
+  }
+
+  void publishStatus() {
+    core::AutopilotStatus s;
+    {
+      Lock lock(mutex_);
+      s = autopilot_->status(ros::Time::now().toSec());
+    }
+    const ros::Time stamp = ros::Time::now();
+    if (status_pub_.getNumSubscribers() > 0) {
+      auto m = boost::make_shared<AutopilotStatus>();
+      m->header.stamp = stamp;
+      m->header.frame_id = params_.map_frame;
+      toMessage(s, m.get());
+      status_pub_.publish(m);
+    }
+    if (target_pub_.getNumSubscribers() > 0) {
+      for (const auto& marker : targetMarkers(s, params_.map_frame, stamp)) target_pub_.publish(marker);
+    }
+  }
+
+  AutopilotParameters params_;
+  std::mutex mutex_;  // guards autopilot_: timers, subscribers, services and the worker all reach it
+  std::unique_ptr<ServiceWorker> worker_;
+  std::unique_ptr<core::Autopilot> autopilot_;
+  ros::Publisher cmd_vel_pub_, takeoff_pub_, land_pub_, status_pub_, target_pub_;
+  ros::Subscriber state_sub_, navdata_sub_, link_sub_;
+  std::vector<ros::ServiceServer> services_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<dynamic_reconfigure::Server<AutopilotConfig>> reconfigure_;
+  ros::Timer control_timer_, status_timer_;
+};
+
+}  // namespace ardrone_nav
+
+PLUGINLIB_EXPORT_CLASS(ardrone_nav::AutopilotNodelet, nodelet::Nodelet)

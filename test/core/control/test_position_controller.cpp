@@ -1,0 +1,168 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ardrone_nav/core/control/position_controller.h"
+
+using namespace ardrone_nav::core;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+DroneState at(double x, double y, double z, double yaw) {
+  DroneState s;
+  s.pose = {x, y, z, yaw};
+  return s;
+}
+
+}  // namespace
+
+TEST(YawGains, PerDegreeConvertedOnce) {
+  const PidGains g = yawGainsPerDegree(0.05, 0.0, 0.0);
+  EXPECT_NEAR(g.kp, 0.05 * 180.0 / M_PI, 1e-12);  // ≈ 2.865 per radian
+  // 10° of error gives 0.5 of full yaw rate, as in tum_ardrone.
+  Pid pid(g);
+  EXPECT_NEAR(pid.update(10.0 * kDeg, 0.0, 0.01), 0.5, 1e-12);
+  const ControllerGains defaults;
+  EXPECT_DOUBLE_EQ(defaults.yaw.kp, g.kp);
+  EXPECT_DOUBLE_EQ(defaults.roll_pitch.kp, 0.5);
+  EXPECT_DOUBLE_EQ(defaults.roll_pitch.kd, 0.35);
+  EXPECT_DOUBLE_EQ(defaults.roll_pitch.ki, 0.0);
+  EXPECT_DOUBLE_EQ(defaults.gaz.kp, 0.6);
+  EXPECT_DOUBLE_EQ(defaults.gaz.kd, 0.1);
+  EXPECT_DOUBLE_EQ(defaults.gaz.ki, 0.001);
+}
+
+TEST(PositionController, NoTargetIsFirmwareHover) {
+  PositionController c;
+  EXPECT_TRUE(c.update(at(1, 2, 3, 0), 0.0).isHover());
+  c.setTarget({0, 0, 1, 0}, 0.0);
+  EXPECT_FALSE(c.update(at(0, 0, 0, 0), 0.01).isHover());
+  c.clearTarget();
+  EXPECT_TRUE(c.update(at(0, 0, 0, 0), 0.02).isHover());
+}
+
+TEST(PositionController, Rep103SignsFacingForward) {
+  PositionController c;
+  c.setTarget({1.0, 0.0, 0.0, 0.0}, 0.0);  // 1 m ahead
+  ControlCommand u = c.update(at(0, 0, 0, 0), 0.0);
+  EXPECT_NEAR(u.linear_x, 0.5, 1e-12);  // tilt forward
+  EXPECT_NEAR(u.linear_y, 0.0, 1e-12);
+  c.setTarget({0.0, 0.4, 0.0, 0.0}, 0.0);  // 0.4 m to the left
+  u = c.update(at(0, 0, 0, 0), 0.0);
+  EXPECT_NEAR(u.linear_y, 0.2, 1e-12);  // tilt left
+  c.setTarget({0.0, 0.0, 0.5, 0.0}, 0.0);  // 0.5 m up
+  u = c.update(at(0, 0, 0, 0), 0.0);
+  EXPECT_NEAR(u.linear_z, 0.3, 1e-12);  // climb
+  c.setTarget({0.0, 0.0, 0.0, 10 * kDeg}, 0.0);  // 10° counter-clockwise
+  u = c.update(at(0, 0, 0, 0), 0.0);
+  EXPECT_NEAR(u.angular_z, 0.5, 1e-12);  // turn CCW
+}
+
+TEST(PositionController, BodyFrameRotationByYaw) {
+  PositionController c;
+  // Facing +y (yaw 90°): a target 1 m along +y is straight ahead; one along +x is to the right.
+  c.setTarget({0.0, 1.0, 0.0, 90 * kDeg}, 0.0);
+  ControlCommand u = c.update(at(0, 0, 0, 90 * kDeg), 0.0);
+  EXPECT_NEAR(u.linear_x, 0.5, 1e-12);
+  EXPECT_NEAR(u.linear_y, 0.0, 1e-12);
+  c.setTarget({1.0, 0.0, 0.0, 90 * kDeg}, 0.0);
+  u = c.update(at(0, 0, 0, 90 * kDeg), 0.0);
+  EXPECT_NEAR(u.linear_x, 0.0, 1e-12);
+  EXPECT_NEAR(u.linear_y, -0.5, 1e-12);  // tilt right
+  EXPECT_NEAR(c.diagnostics().error_body_y, -1.0, 1e-12);
+  // Facing backwards (yaw 180°): a target ahead in the world is behind the drone.
+  c.setTarget({1.0, 0.0, 0.0, M_PI}, 0.0);
+  u = c.update(at(0, 0, 0, M_PI), 0.0);
+  EXPECT_NEAR(u.linear_x, -0.5, 1e-12);
+  // yaw 30°: e_body = R_z(−30°)·(1, 0) = (cos 30°, −sin 30°)
+  c.setTarget({1.0, 0.0, 0.0, 30 * kDeg}, 0.0);
+  u = c.update(at(0, 0, 0, 30 * kDeg), 0.0);
+  EXPECT_NEAR(u.linear_x, 0.5 * std::cos(30 * kDeg), 1e-12);
+  EXPECT_NEAR(u.linear_y, -0.5 * std::sin(30 * kDeg), 1e-12);
+}
+
+TEST(PositionController, DerivativeOnTheEstimatedVelocityInTheBodyFrame) {
+  PositionController c;
+  c.setTarget({0.0, 0.0, 1.0, 0.0}, 0.0);
+  DroneState s = at(0, 0, 1, 90 * kDeg);
+  s.vx = 0.0;
+  s.vy = 1.0;  // moving along +y world = forward for a drone facing +y
+  s.vz = -0.5;
+  s.yaw_rate = 0.2;
+  c.setTarget({0.0, 0.0, 1.0, 90 * kDeg}, 0.0);
+  const ControlCommand u = c.update(s, 0.0);
+  EXPECT_NEAR(u.linear_x, -0.35 * 1.0, 1e-12);  // brakes: tilts back
+  EXPECT_NEAR(u.linear_y, 0.0, 1e-12);
+  EXPECT_NEAR(u.linear_z, 0.1 * 0.5, 1e-12);  // sinking: gaz up
+  EXPECT_NEAR(u.angular_z, 0.0, 1e-12);       // Kd yaw is 0 by default
+}
+
+TEST(PositionController, YawErrorIsWrapped) {
+  PositionController c;
+  // Target 179°, drone at −179°: 2° clockwise, not 358° counter-clockwise.
+  c.setTarget({0, 0, 0, 179 * kDeg}, 0.0);
+  ControlCommand u = c.update(at(0, 0, 0, -179 * kDeg), 0.0);
+  EXPECT_NEAR(c.diagnostics().error.yaw, -2 * kDeg, 1e-12);
+  EXPECT_NEAR(u.angular_z, -0.1, 1e-12);
+  c.setTarget({0, 0, 0, -170 * kDeg}, 0.0);
+  u = c.update(at(0, 0, 0, 170 * kDeg), 0.0);
+  EXPECT_NEAR(c.diagnostics().error.yaw, 20 * kDeg, 1e-12);
+  EXPECT_NEAR(u.angular_z, 1.0, 1e-12);  // 20° × 0.05 = 1: at the limit
+}
+
+TEST(PositionController, SaturationAndMaxControl) {
+  PositionController c;
+  c.setTarget({10.0, -10.0, 10.0, 0.0}, 0.0);
+  ControlCommand u = c.update(at(0, 0, 0, 0), 0.0);
+  EXPECT_DOUBLE_EQ(u.linear_x, 1.0);
+  EXPECT_DOUBLE_EQ(u.linear_y, -1.0);
+  EXPECT_DOUBLE_EQ(u.linear_z, 0.8);  // tum_ardrone's max_gaz_rise
+  c.setTarget({0.0, 0.0, -10.0, 0.0}, 0.0);
+  u = c.update(at(0, 0, 0, 0), 0.0);
+  EXPECT_DOUBLE_EQ(u.linear_z, -0.25);  // max_gaz_drop
+  c.setMaxControl(0.3);
+  c.setTarget({10.0, -10.0, 10.0, M_PI / 2}, 0.0);
+  u = c.update(at(0, 0, 0, 0), 0.0);
+  EXPECT_DOUBLE_EQ(u.linear_x, 0.3);
+  EXPECT_DOUBLE_EQ(u.linear_y, -0.3);
+  EXPECT_DOUBLE_EQ(u.linear_z, 0.3);
+  EXPECT_DOUBLE_EQ(u.angular_z, 0.3);
+  c.setMaxControl(7.0);  // clamped to 1
+  EXPECT_DOUBLE_EQ(c.maxControl(), 1.0);
+}
+
+TEST(PositionController, GazIntegralDoesNotWindUpWhileSaturated) {
+  PositionController c;
+  c.setTarget({0.0, 0.0, 5.0, 0.0}, 0.0);
+  double now = 0.0;
+  for (int i = 0; i < 2000; ++i, now += 0.01) c.update(at(0, 0, 0, 0), now);  // 20 s pinned at the rise limit
+  EXPECT_DOUBLE_EQ(c.diagnostics().z.i, 0.0);
+  // Near the target the output is unsaturated and the integral works.
+  for (int i = 0; i < 100; ++i, now += 0.01) c.update(at(0, 0, 4.9, 0), now);
+  EXPECT_GT(c.diagnostics().z.i, 0.0);
+  EXPECT_NEAR(c.diagnostics().z.i, 0.001 * 0.1 * 1.0, 1e-6);
+}
+
+TEST(PositionController, IntegralKilledAtTheFirstZeroCrossing) {
+  ControllerGains g;
+  g.roll_pitch.ki = 0.1;
+  PositionController c(g);
+  c.setTarget({1.0, 0.0, 0.0, 0.0}, 0.0);
+  double now = 0.0;
+  for (int i = 0; i < 50; ++i, now += 0.01) c.update(at(0.9, 0, 0, 0), now);
+  EXPECT_GT(c.diagnostics().x.i, 0.0);
+  c.update(at(1.05, 0, 0, 0), now);  // overshoot: the error changes sign, the integral is dropped
+  EXPECT_NEAR(c.diagnostics().x.i, 0.1 * -0.05 * 0.01, 1e-12);  // only this step's share is left
+}
+
+TEST(PositionController, LongGapsAreNotIntegrated) {
+  ControllerGains g;
+  g.gaz.ki = 0.01;
+  PositionController c(g);
+  c.setTarget({0.0, 0.0, 1.1, 0.0}, 0.0);
+  c.update(at(0, 0, 1, 0), 0.0);
+  c.update(at(0, 0, 1, 0), 60.0);  // a minute of stale state: at most 0.1 s counts
+  EXPECT_NEAR(c.diagnostics().z.i, 0.01 * 0.1 * 0.1, 1e-12);
+}
