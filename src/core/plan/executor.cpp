@@ -89,6 +89,7 @@ void Executor::clear(const std::optional<Pose4>& hold, double /*now*/) {
   } else {
     setFirmwareHover();
   }
+  if (dropped == 0 && !hold) return;  // nothing dropped, nothing to hold: not worth a line
   pending_events_.push_back({Severity::Info, "cleared " + std::to_string(dropped) + " command(s)" +
                                                  (hold ? fmt(": holding (%.2f, %.2f, %.2f) m", hold->x, hold->y,
                                                              hold->z)
