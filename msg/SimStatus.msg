@@ -7,6 +7,11 @@ uint16 ctrl_state_major             # 2 landed, 3 flying, 4 hovering, 6 taking o
 uint16 ctrl_state_minor
 uint32 ardrone_state                # navdata state bits
 uint8 navdata_mode                  # 0 off, 1 bootstrap, 2 demo, 3 full
+int32 pcmd_flag                     # the last AT*PCMD the firmware accepted, as decoded (fractions in [-1, 1])
+float32 pcmd_roll
+float32 pcmd_pitch
+float32 pcmd_gaz
+float32 pcmd_yaw
 float64 battery                     # 0..1
 uint64 ticks
 uint64 navdata_sent

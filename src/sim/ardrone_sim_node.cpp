@@ -281,6 +281,12 @@ int main(int argc, char** argv) {
       st.ardrone_state = simulator->firmware().stateBits(t);
       st.navdata_mode = static_cast<std::uint8_t>(simulator->firmware().navdataMode());
       st.battery = truth.battery_fraction;
+      const auto& pcmd = simulator->firmware().lastPcmd();
+      st.pcmd_flag = pcmd.flag;
+      st.pcmd_roll = pcmd.roll;
+      st.pcmd_pitch = pcmd.pitch;
+      st.pcmd_gaz = pcmd.gaz;
+      st.pcmd_yaw = pcmd.yaw;
       st.ticks = s.ticks;
       st.navdata_sent = s.navdata_sent;
       st.navdata_link_dropped = s.navdata_link_dropped;

@@ -435,6 +435,12 @@ TEST(DriverSim, FlightThroughTheTopicsMatchesGroundTruth) {
   geometry_msgs::Twist forward;
   forward.linear.x = 0.3;
   publishFor(cmd, forward, 1.5);
+  // ... and it arrived at the simulator as the expected PCMD: progressive, pitch = -linear.x, the rest zero.
+  ASSERT_TRUE(waitFor([] { return simStatus() && simStatus()->pcmd_flag == 1; }, 3.0));
+  EXPECT_FLOAT_EQ(simStatus()->pcmd_pitch, -0.3f);
+  EXPECT_FLOAT_EQ(simStatus()->pcmd_roll, 0.0f);
+  EXPECT_FLOAT_EQ(simStatus()->pcmd_gaz, 0.0f);
+  EXPECT_FLOAT_EQ(simStatus()->pcmd_yaw, 0.0f);
   auto gt = truthAt(navdataAfter(ros::Time::now().toSec() - 0.1)->drone_time);
   ASSERT_TRUE(gt);
   EXPECT_NEAR(pitchOf(gt->pose.pose.orientation), 0.3 * 0.2094, 0.02);
@@ -447,6 +453,7 @@ TEST(DriverSim, FlightThroughTheTopicsMatchesGroundTruth) {
   geometry_msgs::Twist left;
   left.linear.y = 0.3;
   publishFor(cmd, left, 1.5);
+  EXPECT_TRUE(waitFor([] { return simStatus()->pcmd_roll == -0.3f; }, 3.0)) << "roll = -linear.y on the wire";
   gt = truthAt(navdataAfter(ros::Time::now().toSec() - 0.1)->drone_time);
   ASSERT_TRUE(gt);
   EXPECT_NEAR(rollOf(gt->pose.pose.orientation), -0.3 * 0.2094, 0.02);

@@ -285,7 +285,8 @@ void Simulator::scheduleCapture(double now) {
     return;
   }
   const FirmwareConfig& fw = firmware_.config();
-  render_queue_.push_back({now, physics_.truth(), fw.video_channel, fw.codec_fps, fw.bitrate_kbps});
+  const auto drone_ms = static_cast<std::uint32_t>(std::llround(sensors_.droneClock(now) * 1000.0) & 0xffffffffLL);
+  render_queue_.push_back({now, physics_.truth(), fw.video_channel, fw.codec_fps, fw.bitrate_kbps, drone_ms});
   video_cv_.notify_all();
 }
 
@@ -321,9 +322,8 @@ void Simulator::renderLoop() {
     const Eigen::Isometry3d world_from_body = Eigen::Translation3d(req.truth.position) * req.truth.orientation;
     const auto trajectory = CameraRenderer::trajectoryFromTruth(req.truth, cam.bodyFromCamera());
     cam.renderGrey(trajectory, req.capture_time, image);
-    const auto ts = static_cast<std::uint32_t>(std::llround(req.capture_time * 1000.0));
     bytes.clear();  // encodeToPave appends
-    auto header = encoder->encodeToPave(image, ts, writer, bytes);
+    auto header = encoder->encodeToPave(image, req.timestamp_ms, writer, bytes);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if (!header) continue;
     std::optional<double> at;

@@ -134,6 +134,8 @@ class Firmware {
   CtrlState majorState() const { return major_; }
 
   const FirmwareConfig& config() const { return config_; }
+  /// The last AT*PCMD (or PCMD_MAG) accepted, as decoded.
+  const PcmdArgs& lastPcmd() const { return last_pcmd_; }
   const FirmwareCounters& counters() const { return counters_; }
   /// Set after AT*FTRIM on the ground; the simulator re-zeroes the attitude sensor bias and clears it.
   bool takeFlatTrimRequest();

@@ -146,6 +146,7 @@ class Simulator {
     int channel;      // the firmware's video settings, copied here: the render thread never reads the firmware
     int fps;
     int bitrate_kbps;
+    std::uint32_t timestamp_ms;  // the PaVE timestamp: the drone's clock (the navdata time option's) at capture
   };
   struct EncodedFrame {
     double delivery_time;
