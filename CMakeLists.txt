@@ -38,6 +38,9 @@ if(_cfg_files)
   generate_dynamic_reconfigure_options(${_cfg_files})
 endif()
 
+# devel/setup.bash exports ARDRONE_NAV_TEXTURES, so that ardrone_sim finds the default world's textures.
+catkin_add_env_hooks(50.ardrone_nav_textures SHELLS sh DIRECTORY ${PROJECT_SOURCE_DIR}/env-hooks)
+
 catkin_package(
   INCLUDE_DIRS include
   CATKIN_DEPENDS message_runtime roscpp nodelet std_msgs std_srvs geometry_msgs sensor_msgs nav_msgs
