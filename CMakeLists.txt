@@ -116,6 +116,11 @@ if(ARDRONE_NAV_TOOLS)
   install(TARGETS ${ARDRONE_NAV_TOOLS} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
+# Data the nodes and users read at run time, and the Python tools.
+install(DIRECTORY launch config worlds flightplans DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(PROGRAMS scripts/convert_ardrone_autonomy_bag scripts/extract_textures.py
+        DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
 # ---------------------------------------------------------------------------------------------------------------
 # Benchmarks (bench/bench_*.cpp): Google Benchmark programs that print machine-readable figures; scripts/bench
 # runs them. Built with everything else so that they cannot rot.
