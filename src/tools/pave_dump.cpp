@@ -25,6 +25,7 @@
 #include <opencv2/core/mat.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "cli_args.h"
 #include "ardrone_nav/core/net/endpoint.h"
 #include "ardrone_nav/core/net/packet.h"
 #include "ardrone_nav/core/net/pcap_reader.h"
@@ -77,17 +78,7 @@ struct Options {
   bool strict = false;
 };
 
-bool parseUnsigned(const char* text, std::uint64_t max, std::uint64_t& out) {
-  if (text == nullptr || *text == '\0') return false;
-  std::uint64_t v = 0;
-  for (const char* p = text; *p; ++p) {
-    if (*p < '0' || *p > '9') return false;
-    v = v * 10 + static_cast<std::uint64_t>(*p - '0');
-    if (v > max) return false;
-  }
-  out = v;
-  return true;
-}
+using ardrone_nav::tools::parseUnsigned;
 
 std::optional<int> parseArgs(int argc, char** argv, Options& o) {
   auto fail = [](const std::string& msg) {
