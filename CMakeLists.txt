@@ -158,6 +158,13 @@ if(CATKIN_ENABLE_TESTING)
       ARDRONE_NAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       ARDRONE_NAV_TOOLS_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
   endforeach()
+  # Estimator tests that fly the simulated drone's core classes (scale and model calibration on the simulator's
+  # motion) also link the simulator: test code only, the estimation module itself does not depend on it.
+  foreach(_sim_test test_estimation_scale_sim test_estimation_model_calibration)
+    if(TARGET ${_sim_test})
+      target_link_libraries(${_sim_test} ardrone_nav_sim)
+    endif()
+  endforeach()
 
   # The core includes no header of any catkin package (and none of this package's generated messages).
   add_test(NAME core_ros_free

@@ -5,6 +5,13 @@
       navdata, imu, mag, odometry, images and the link status with its round trip (docs/driver.md).
     </description>
   </class>
+  <class name="ardrone_nav/StateEstimator" type="ardrone_nav::StateEstimatorNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      The delay-compensating 10-state EKF of navdata, commands and visual poses, with the metric scale of the
+      visual map: estimator/state, odometry, predicted (now + control delay), paths, tf map -> odom -> base_link;
+      services estimator/reset and estimator/lock_scale_fixpoint (docs/estimator.md).
+    </description>
+  </class>
   <class name="ardrone_nav/Autopilot" type="ardrone_nav::AutopilotNodelet" base_class_type="nodelet::Nodelet">
     <description>
       The flight language (tum_ardrone's command set, validated whole, with extensions) and the position PIDs on

@@ -1,0 +1,20 @@
+# The visual tracker's state for one frame (tracker/state), published with every processed image.
+# The StateEstimator fuses tracker/pose only while the state is GOOD or DODGY; INITIALIZING after tracking means a
+# new map (its frame and scale are forgotten); LOST means navdata only.
+Header header                   # stamp: the image's capture time
+
+uint8 INITIALIZING=0            # building the map (between the two initialisation keyframes), or no map
+uint8 GOOD=1
+uint8 DODGY=2                   # tracked, with few inliers: poses are still published
+uint8 LOST=3
+uint8 state
+
+uint32 inliers                  # map points matched in this frame
+uint32 keyframes                # in the map
+uint32 map_points               # in the map
+float32 mean_depth              # SLAM units, mean depth of the inliers (the map is scaled so that it starts at 1)
+
+# Timing (ms of wall time for this frame)
+float32 track_ms
+float32 total_ms                # from the image's arrival to the pose's publication
+float32 mapping_queue           # keyframes waiting for the mapping thread
