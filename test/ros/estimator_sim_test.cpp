@@ -233,6 +233,23 @@ double odometryOnlyDrift() {
   return (Eigen::Vector2d(p.pose.position.x, p.pose.position.y) - truth.position.head<2>()).norm();
 }
 
+// The estimate against the truth every 0.5 s over [t0, t1], with the filter's jump counters: printed when a bound
+// fails, so a failure shows when and how the estimate left the truth.
+void printTimeline(double t0, double t1) {
+  const auto states = g_topics->with([](Topics& t) { return t.states_; });
+  double next = t0;
+  for (const auto& s : states) {
+    const double t = s->header.stamp.toSec();
+    Truth truth;
+    if (t < next || t > t1 || !g_topics->truthAt(t, truth)) continue;
+    next = t + 0.5;
+    std::printf("estimator_sim t %6.1f s: estimate (%.2f, %.2f, %.3f) truth (%.2f, %.2f, %.3f) m, vz %.3f truth %.3f "
+                "m/s, altitude jumps %lu, yaw jumps %lu\n", t - t0, s->x, s->y, s->z, truth.position.x(),
+                truth.position.y(), truth.position.z(), s->vz, truth.velocity_world.z(),
+                static_cast<unsigned long>(s->altitude_jumps), static_cast<unsigned long>(s->yaw_jumps));
+  }
+}
+
 void print(const char* what, const Errors& e) {
   std::printf("estimator_sim %s (%d samples): velocity RMS %.3f m/s (max %.3f), roll/pitch RMS %.2f deg (max %.2f), "
               "yaw RMS %.2f deg (max %.2f), z RMS %.3f m, position error at the end %.3f m (horizontal %.3f)\n",
@@ -267,19 +284,23 @@ TEST(EstimatorSim, NavdataOnlyHoverAndScriptedMovesMatchGroundTruth) {
   EXPECT_LT(hover.tilt_rms, 1.5 * kDeg);
   EXPECT_LT(hover.yaw_rms, 3.0 * kDeg);
   EXPECT_LT(hover.z_rms, 0.10);
+  if (::testing::Test::HasFailure()) printTimeline(hover_start, hover_start + 30.0);
 
-  // The scripted moves: forward, left, climb, turn, back, right, descend, with hovers between.
+  // The scripted moves: forward, right, climb, turn, back, left, descend, with hovers between. Right before left:
+  // the room's couch is 2.2 m to the left of the take-off point, and the sonar reads its edge's slant range as soon
+  // as the edge enters the 40 deg cone; the estimate follows that echo (docs/estimator.md, "Altitude"). The moves
+  // stay over the open floor so that z is compared where the sonar sees the floor.
   const double moves_start = ros::Time::now().toSec();
   fly(cmd, 0.3, 0, 0, 0, 2.0);
   fly(cmd, 0, 0, 0, 0, 2.0);
-  fly(cmd, 0, 0.3, 0, 0, 2.0);
+  fly(cmd, 0, -0.3, 0, 0, 2.0);
   fly(cmd, 0, 0, 0, 0, 2.0);
   fly(cmd, 0, 0, 0.5, 0, 1.5);
   fly(cmd, 0, 0, 0, 0, 2.0);
   fly(cmd, 0, 0, 0, 0.5, 2.0);
   fly(cmd, 0, 0, 0, 0, 2.0);
   fly(cmd, -0.3, 0, 0, 0, 2.0);
-  fly(cmd, 0, -0.3, 0, 0, 2.0);
+  fly(cmd, 0, 0.3, 0, 0, 2.0);
   fly(cmd, 0, 0, -0.5, 0, 1.5);
   fly(cmd, 0, 0, 0, 0, 3.0);
   const double moves_end = ros::Time::now().toSec() - 0.2;
@@ -298,6 +319,7 @@ TEST(EstimatorSim, NavdataOnlyHoverAndScriptedMovesMatchGroundTruth) {
   EXPECT_LT(moves.tilt_rms, 2.0 * kDeg);
   EXPECT_LT(moves.yaw_rms, 3.0 * kDeg);
   EXPECT_LT(moves.z_rms, 0.10);
+  if (moves.z_rms >= 0.10 || moves.velocity_max >= 0.50) printTimeline(moves_start, moves_end);
   EXPECT_GT(predicted.samples, 1000);
   EXPECT_LT(predicted.velocity_rms, 0.20);
   EXPECT_LT(predicted.tilt_rms, 3.0 * kDeg);
