@@ -20,6 +20,7 @@ string[] events             # the latest events, oldest first ("info: ...", "war
 
 float64 state_age           # s since the latest estimator/predicted (-1: none yet)
 string flight_state         # from ardrone/navdata: unknown | landed | taking_off | flying | landing | emergency
+string tracker_state        # from tracker/state: unknown (none for ~tracker_state_timeout) | initializing | good | dodgy | lost
 float32 battery_percent     # -1: unknown
 geometry_msgs/Twist last_command  # the latest cmd_vel sent
 

@@ -24,6 +24,7 @@
 #include "ardrone_nav/LinkStatus.h"
 #include "ardrone_nav/LoadPlan.h"
 #include "ardrone_nav/Navdata.h"
+#include "ardrone_nav/TrackerState.h"
 #include "ardrone_nav/ros/autopilot_ros.h"
 
 namespace ardrone_nav {
@@ -34,7 +35,7 @@ class AutopilotNodelet : public nodelet::Nodelet {
     // Nothing new comes in, then the worker (which reports into the autopilot) is joined, then the rest goes.
     control_timer_.stop();
     status_timer_.stop();
-    for (ros::Subscriber* s : {&state_sub_, &navdata_sub_, &link_sub_}) s->shutdown();
+    for (ros::Subscriber* s : {&state_sub_, &navdata_sub_, &link_sub_, &tracker_sub_}) s->shutdown();
     for (ros::ServiceServer& s : services_) s.shutdown();
     worker_.reset();
   }
@@ -95,6 +96,13 @@ class AutopilotNodelet : public nodelet::Nodelet {
     link_sub_ = nh.subscribe<LinkStatus>("ardrone/link_status", 1, [this](const LinkStatus::ConstPtr& m) {
       Lock lock(mutex_);
       autopilot_->onLink(linkStatusFromMessage(*m));
+    });
+    // The tracker's state drives autoInit (initializing after the first keyframe, good after the second); whether a
+    // tracker runs at all is the ServiceWorker's check of its services.
+    tracker_sub_ = nh.subscribe<TrackerState>("tracker/state", 5, [this](const TrackerState::ConstPtr& m) {
+      const core::TrackerState state = trackerStateFromMessage(m->state);
+      Lock lock(mutex_);
+      autopilot_->onTrackerState(state, ros::Time::now().toSec());
     });
 
     services_.push_back(nh.advertiseService<AutopilotCommand::Request, AutopilotCommand::Response>(
@@ -212,7 +220,7 @@ class AutopilotNodelet : public nodelet::Nodelet {
   std::unique_ptr<ServiceWorker> worker_;
   std::unique_ptr<core::Autopilot> autopilot_;
   ros::Publisher cmd_vel_pub_, takeoff_pub_, land_pub_, status_pub_, target_pub_;
-  ros::Subscriber state_sub_, navdata_sub_, link_sub_;
+  ros::Subscriber state_sub_, navdata_sub_, link_sub_, tracker_sub_;
   std::vector<ros::ServiceServer> services_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<AutopilotConfig>> reconfigure_;

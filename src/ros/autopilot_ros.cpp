@@ -7,6 +7,7 @@
 #include <ros/service.h>
 #include <std_srvs/Trigger.h>
 
+#include "ardrone_nav/TrackerState.h"
 #include "ardrone_nav/ros/parameters.h"
 
 namespace ardrone_nav {
@@ -42,6 +43,7 @@ AutopilotParameters readAutopilotParameters(const ros::NodeHandle& pnh) {
   p.plan = r.text("plan", p.plan);
   p.core.plan_directory = r.text("plan_directory", p.core.plan_directory);
   p.service_check_period = r.number("service_check_period", p.service_check_period, 0.1, 60.0);
+  p.core.tracker_state_timeout = r.number("tracker_state_timeout", p.core.tracker_state_timeout, 0.05, 10.0);
 
   core::SafetyOptions& s = p.core.safety;
   s.state_timeout = r.number("state_timeout", s.state_timeout, 0.01, 5.0);
@@ -120,6 +122,15 @@ core::LinkStatus linkStatusFromMessage(const LinkStatus& link) {
   return link.state == LinkStatus::LOST ? core::LinkStatus::Lost : core::LinkStatus::Up;
 }
 
+core::TrackerState trackerStateFromMessage(std::uint8_t state) {
+  switch (state) {
+    case TrackerState::INITIALIZING: return core::TrackerState::Initializing;
+    case TrackerState::GOOD: return core::TrackerState::Good;
+    case TrackerState::DODGY: return core::TrackerState::Dodgy;
+    default: return core::TrackerState::Lost;
+  }
+}
+
 core::ControllerGains gainsFromConfig(const AutopilotConfig& c) {
   core::ControllerGains g;
   g.roll_pitch = {c.rp_kp, c.rp_ki, c.rp_kd, c.rp_integral_limit, -c.rp_max, c.rp_max};
@@ -177,6 +188,7 @@ void toMessage(const core::AutopilotStatus& s, AutopilotStatus* m) {
   m->events = s.events;
   m->state_age = s.state_age;
   m->flight_state = core::toString(s.flight_state);
+  m->tracker_state = core::toString(s.tracker_state);
   m->battery_percent = static_cast<float>(s.battery_percent);
   m->last_command = toTwist(s.last_command);
   m->max_control = s.settings.max_control;

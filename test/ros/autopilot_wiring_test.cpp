@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <mutex>
+#include <string>
+#include <vector>
 
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
@@ -22,6 +25,7 @@
 #include "ardrone_nav/LinkStatus.h"
 #include "ardrone_nav/LoadPlan.h"
 #include "ardrone_nav/Navdata.h"
+#include "ardrone_nav/TrackerState.h"
 #include "ardrone_nav/ros/autopilot_ros.h"
 
 using namespace ardrone_nav;
@@ -382,6 +386,61 @@ TEST_F(AutopilotWiring, LowBatteryLands) {
   const auto r = trigger("autopilot/takeoff");
   EXPECT_FALSE(r.success);
   EXPECT_NE(r.message.find("battery is low"), std::string::npos);
+}
+
+// A tracker played by this node: its services appear, tracker/state follows the two keyframes (INITIALIZING after
+// tracker/start_init, GOOD after tracker/finish_init), and autoInit completes. Without tracker/state (the services
+// alone) the status says so. The services go away again at the end, so the other cases see no tracker.
+TEST_F(AutopilotWiring, AutoInitRunsWithATrackerAndItsState) {
+  ros::NodeHandle nh;
+  std::atomic<int> state{-1};  // what tracker/state says (-1: nothing published)
+  std::atomic<int> starts{0}, finishes{0};
+  auto serve = [&](const std::string& name, std::function<void()> act) {
+    return nh.advertiseService<std_srvs::Trigger::Request, std_srvs::Trigger::Response>(
+        name, [act](std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+          act();
+          res.success = true;
+          return true;
+        });
+  };
+  std::vector<ros::ServiceServer> services;
+  services.push_back(serve("tracker/start_init", [&] { ++starts, state = TrackerState::INITIALIZING; }));
+  services.push_back(serve("tracker/finish_init", [&] { ++finishes, state = TrackerState::GOOD; }));
+  services.push_back(serve("tracker/reset", [&] { state = TrackerState::LOST; }));
+  ros::Publisher pub = nh.advertise<TrackerState>("tracker/state", 5);
+  ros::WallTimer frames = nh.createWallTimer(ros::WallDuration(1.0 / 30.0), [&](const ros::WallTimerEvent&) {
+    if (state < 0) return;
+    TrackerState m;
+    m.header.stamp = ros::Time::now();
+    m.state = static_cast<std::uint8_t>(state.load());
+    pub.publish(m);
+  });
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && statusHas(s->events, "the visual tracker's services are "
+                                                                                "available"); }, 5.0));
+  EXPECT_EQ(status()->tracker_state, "unknown");
+
+  AutopilotCommand::Response r = command("autoInit 500 800 1000 0.5\nstart");
+  ASSERT_TRUE(r.success) << r.message;
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && statusHas(s->events, "map initialised (attempt 1)"); },
+                      20.0)) << (status() ? status()->current_command : "");
+  EXPECT_EQ(starts, 1);
+  EXPECT_EQ(finishes, 1);
+  EXPECT_EQ(status()->tracker_state, "good");
+  EXPECT_TRUE(status()->holding);
+
+  // The tracker stops publishing: its state is forgotten after ~tracker_state_timeout.
+  frames.stop();
+  EXPECT_TRUE(waitFor([] { auto s = status(); return s && s->tracker_state == "unknown"; }, 2.0));
+  EXPECT_TRUE(statusHas(status()->events, "no tracker/state for"));
+
+  // The tracker goes away: autoInit is refused again, saying why.
+  for (auto& s : services) s.shutdown();
+  EXPECT_TRUE(waitFor([] {
+    AutopilotCommand c;
+    c.request.lines = "autoInit 500 800";
+    return ros::service::call("autopilot/command", c) && !c.response.success &&
+           c.response.message.find("no tracker is running") != std::string::npos;
+  }, 5.0));
 }
 
 int main(int argc, char** argv) {

@@ -49,6 +49,9 @@ core::FlightState flightStateFromNavdata(const Navdata& navdata);
 
 core::LinkStatus linkStatusFromMessage(const LinkStatus& link);
 
+/// TrackerState.state (msg/TrackerState.msg) as the core's; an unknown value is Lost (nothing to trust).
+core::TrackerState trackerStateFromMessage(std::uint8_t state);
+
 /// The dynamic_reconfigure gains as the controller's (the yaw gains converted from per degree).
 core::ControllerGains gainsFromConfig(const AutopilotConfig& config);
 /// The inverse, for the server's initial values.

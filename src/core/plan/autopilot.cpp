@@ -64,7 +64,18 @@ void Autopilot::onFlightState(FlightState state) {
 
 void Autopilot::onBattery(double percent, double now) { safety_.onBattery(percent, now); }
 void Autopilot::onLink(LinkStatus status) { safety_.onLink(status); }
-void Autopilot::onTrackerState(TrackerState state) { tracker_state_ = state; }
+void Autopilot::onTrackerState(TrackerState state, double now) {
+  // Announced when it starts (again), not at every change: good and dodgy may alternate at the frame rate.
+  if (tracker_state_stale_) event(Severity::Info, std::string("tracker: tracker/state received (") + toString(state) + ")");
+  tracker_state_ = state;
+  tracker_state_time_ = now;
+  tracker_state_stale_ = false;
+}
+
+TrackerState Autopilot::trackerState(double now) const {
+  if (tracker_state_stale_ || now - tracker_state_time_ > options_.tracker_state_timeout) return TrackerState::Unknown;
+  return tracker_state_;
+}
 void Autopilot::setGains(const ControllerGains& gains) { controller_.setGains(gains); }
 
 void Autopilot::remember(const PlanEvent& e) {
@@ -240,6 +251,11 @@ Reply Autopilot::hover(double now) {
 
 AutopilotOutput Autopilot::tick(double now) {
   AutopilotOutput out;
+  if (!tracker_state_stale_ && now - tracker_state_time_ > options_.tracker_state_timeout) {
+    tracker_state_stale_ = true;
+    event(Severity::Warning, fmt("tracker: no tracker/state for %.1f s: the tracker's state is unknown",
+                                 options_.tracker_state_timeout));
+  }
   const SafetyVerdict v = safety_.evaluate(now, mode_ != AutopilotMode::Stopped);
   for (const auto& e : v.events) event(severityOfSafetyEvent(e), e);
   if (v.land) {
@@ -296,7 +312,7 @@ AutopilotOutput Autopilot::tick(double now) {
       in.now = now;
       in.state = s;
       in.flight_state = flight_state_;
-      in.tracker_state = tracker_state_;
+      in.tracker_state = trackerState(now);
       ExecutorOutput eo = executor_.update(in);
       out.actions = std::move(eo.actions);
       for (const auto& e : eo.events) {
@@ -374,6 +390,7 @@ AutopilotStatus Autopilot::status(double now) const {
   st.events.assign(recent_events_.begin(), recent_events_.end());
   st.state_age = safety_.stateAge(now);
   st.flight_state = flight_state_;
+  st.tracker_state = trackerState(now);
   st.battery_percent = safety_.batteryPercent();
   st.last_command = last_command_;
   st.settings = executor_.settings();

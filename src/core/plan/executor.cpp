@@ -470,8 +470,11 @@ Executor::StepResult Executor::stepInit(Active& a, const ExecutorInput& in, std:
         a.phase_start = in.now;
       } else {
         return retryInit(a, in,
-                         std::string("the tracker is ") + toString(in.tracker_state) +
-                             " instead of initializing after the first keyframe",
+                         in.tracker_state == TrackerState::Unknown
+                             ? std::string("no tracker/state from the tracker after the first keyframe (is it "
+                                           "running, and does it get images?)")
+                             : std::string("the tracker is ") + toString(in.tracker_state) +
+                                   " instead of initializing after the first keyframe",
                          events);
       }
       return StepResult::Running;

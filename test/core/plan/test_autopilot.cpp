@@ -77,7 +77,8 @@ struct ToyDrone {
 
 class FakeTracker : public TrackerInterface {
  public:
-  bool trackerAvailable() const override { return false; }
+  bool trackerAvailable() const override { return available; }
+  bool available = false;  // the nodelet: tracker/start_init and tracker/finish_init exist
 };
 
 /// The autopilot and the toy drone, ticking at 100 Hz.
@@ -448,4 +449,58 @@ TEST(Autopilot, StatusDescribesTheFlight) {
   EXPECT_GE(st.state_age, 0.0);
   EXPECT_EQ(st.flight_state, FlightState::Flying);
   EXPECT_FALSE(st.events.empty());
+}
+
+TEST(Autopilot, TrackerStateIsForgottenWhenItStopsComing) {
+  Loop l;
+  l.tick();
+  EXPECT_EQ(l.ap.status(l.now).tracker_state, TrackerState::Unknown);
+  l.ap.onTrackerState(TrackerState::Good, l.now);
+  l.tick();
+  EXPECT_EQ(l.ap.status(l.now).tracker_state, TrackerState::Good);
+  EXPECT_TRUE(l.hasEvent("tracker: tracker/state received (good)"));
+  l.run(0.45);
+  EXPECT_EQ(l.ap.status(l.now).tracker_state, TrackerState::Good);
+  l.run(0.1);  // past tracker_state_timeout (0.5 s)
+  EXPECT_EQ(l.ap.status(l.now).tracker_state, TrackerState::Unknown);
+  EXPECT_EQ(l.countEvents("tracker: no tracker/state for 0.5 s"), 1);
+  l.ap.onTrackerState(TrackerState::Dodgy, l.now);
+  EXPECT_EQ(l.ap.status(l.now).tracker_state, TrackerState::Dodgy);
+  l.tick();
+  EXPECT_EQ(l.countEvents("tracker/state received"), 2);
+}
+
+// autoInit through the autopilot with a tracker that answers on tracker/state: the first keyframe makes it
+// initialising, the second good; the map is then initialised and the pose held.
+TEST(Autopilot, AutoInitFollowsTheTrackerState) {
+  Loop l;
+  l.tracker.available = true;
+  l.tick();
+  ASSERT_TRUE(l.ap.command("autoInit 500 800 1000 0.5\nstart", l.now).success);
+  TrackerState tracker = TrackerState::Unknown;  // none until the first keyframe
+  bool finish_called = false;
+  ASSERT_TRUE(l.runUntil([&] {
+    for (ActionType a : l.actions) {
+      if (a == ActionType::TrackerStartInit && tracker == TrackerState::Unknown) tracker = TrackerState::Initializing;
+      if (a == ActionType::TrackerFinishInit && !finish_called) finish_called = true;
+    }
+    if (finish_called) tracker = TrackerState::Good;
+    if (tracker != TrackerState::Unknown) l.ap.onTrackerState(tracker, l.now);  // at the frame rate, here 100 Hz
+    return l.hasEvent("map initialised (attempt 1)");
+  }, 20.0)) << l.dump();
+  EXPECT_TRUE(l.idle());
+  EXPECT_EQ(l.drone.state, FlightState::Flying);
+}
+
+// A tracker whose services exist but whose state never comes (no images): autoInit retries with a message that
+// says what is missing, then fails.
+TEST(Autopilot, AutoInitWithoutTrackerStateSaysSo) {
+  AutopilotOptions o = Loop::defaultOptions();
+  o.executor.init_max_attempts = 2;
+  Loop l(o);
+  l.tracker.available = true;
+  l.tick();
+  ASSERT_TRUE(l.ap.command("autoInit 200 200 1000 0.5\nstart", l.now).success);
+  ASSERT_TRUE(l.runUntil([&] { return l.hasEvent("the map initialisation failed 2 times"); }, 30.0)) << l.dump();
+  EXPECT_TRUE(l.hasEvent("no tracker/state from the tracker after the first keyframe")) << l.dump();
 }

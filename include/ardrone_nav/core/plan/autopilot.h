@@ -37,6 +37,9 @@ struct AutopilotOptions {
   /// Where relative plan paths (load_plan) and `include`s of plans given as text are looked up.
   std::string plan_directory;
   std::size_t max_status_events = 20;  ///< events kept for the status
+  /// s: a tracker state older than this is forgotten (Unknown): the tracker publishes one per processed image, so
+  /// silence means it stopped (or gets no images), and an old "good" must not complete autoInit.
+  double tracker_state_timeout = 0.5;
 };
 
 enum class AutopilotMode { Stopped, Running, Holding, LinkLost };
@@ -72,6 +75,7 @@ struct AutopilotStatus {
   std::vector<std::string> events;     ///< the latest, oldest first
   double state_age = -1.0;          ///< s since the latest predicted state (< 0: none yet)
   FlightState flight_state = FlightState::Unknown;
+  TrackerState tracker_state = TrackerState::Unknown;  ///< trackerState(now)
   double battery_percent = -1.0;
   ControlCommand last_command;
   PlanSettings settings;
@@ -89,7 +93,10 @@ class Autopilot {
   void onFlightState(FlightState state);
   void onBattery(double percent, double now);
   void onLink(LinkStatus status);
-  void onTrackerState(TrackerState state);
+  /// The tracker's state (tracker/state), received at `now`.
+  void onTrackerState(TrackerState state, double now);
+  /// The latest tracker state, or Unknown when none came within tracker_state_timeout.
+  TrackerState trackerState(double now) const;
   void setGains(const ControllerGains& gains);
   const ControllerGains& gains() const { return controller_.gains(); }
   /// Records something that happened outside (a tracker service that failed): logged by the next tick, shown in
@@ -134,6 +141,8 @@ class Autopilot {
   AutopilotMode mode_ = AutopilotMode::Stopped;
   FlightState flight_state_ = FlightState::Unknown;
   TrackerState tracker_state_ = TrackerState::Unknown;
+  double tracker_state_time_ = 0.0;  // when tracker_state_ arrived
+  bool tracker_state_stale_ = true;  // reported as Unknown (announced once when it becomes so)
   bool hover_once_ = false;         // stopped: send one firmware hover so the last tilt does not persist
   bool hold_pending_ = false;       // holding: take the hold pose at the next fresh state
   Pose4 hold_target_;
