@@ -84,6 +84,7 @@ float32 tm
 # Packet
 uint32 sequence               # navdata header sequence number (increases by one per packet)
 uint32 ardrone_state          # header state bits: bit 0 flying ... bit 31 emergency (docs/driver.md)
+uint32 vision_defined         # header word: 1 while the bottom camera's optical flow gives vx/vy (0: the firmware's fallback)
 uint32 ctrl_state             # the whole word: major state << 16 | minor state
 uint16 minor_state            # ctrl_state & 0xFFFF (e.g. 8 = hovering, lost communication)
 uint32 options_present        # bit (1 << tag) for every option the packet carried

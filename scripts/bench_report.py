@@ -23,7 +23,10 @@ def main():
     rows = []
     for path in args.results:
         with open(path) as f:
-            data = json.load(f)
+            text = f.read()
+        if not text.strip():
+            continue  # a bench binary whose benchmarks all missed --benchmark_filter writes nothing
+        data = json.loads(text)
         for b in data.get('benchmarks', []):
             if b.get('aggregate_name') != 'median':
                 continue

@@ -76,6 +76,7 @@ void toNavdataMsg(const core_ns::NavdataSample& sample, const std::string& frame
   // ---- extras ----
   m.sequence = p.sequence;
   m.ardrone_state = p.ardrone_state;
+  m.vision_defined = p.vision_defined;
   m.ctrl_state = p.demo.ctrl_state;
   m.minor_state = core_ns::navdataCtrlMinor(p.demo.ctrl_state);
   m.options_present = p.present;

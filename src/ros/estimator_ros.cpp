@@ -230,8 +230,10 @@ est::NavdataMeasurement toMeasurement(const Navdata& n) {
   m.vy = core::mmPerSecondToMetresPerSecond(n.vy);
   m.vz = core::mmPerSecondToMetresPerSecond(n.vz);
   m.altitude = core::millimetresToMetres(n.altd);
-  // ardrone_autonomy's message has no "velocity from vision" flag; the firmware's fallback is not detectable here.
-  m.velocity_from_vision = true;
+  // The header's vision_defined says whether vx/vy come from the bottom camera or from the firmware's fallback.
+  // A message without decoded options (a bag converted from ardrone_autonomy, whose message has no such flag) is
+  // taken as vision: its velocities are fused with the normal sigma.
+  m.velocity_from_vision = n.options_present == 0 || n.vision_defined != 0;
   return m;
 }
 
