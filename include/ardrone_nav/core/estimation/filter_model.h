@@ -64,7 +64,7 @@ double wrapAngle(double angle);
  * Defaults follow from the drone's configured limits (fromLimits()): the steady-state gains c4, c6, c8 are the
  * tilt per unit command (euler_angle_max), the yaw rate per unit command (control_yaw) and the climb rate per
  * unit command (control_vz_max); the rates c1, c3, c5, c7 and the speed gain c2 are tum_ardrone's fitted values,
- * to be re-fitted per drone (ModelCalibration, scripts of docs/estimator.md).
+ * to be re-fitted per drone (ModelCalibration and the calibrate_model tool, docs/calibration.md).
  *
  * | constant | meaning | default | [tum] fitted |
  * |---|---|---|---|
