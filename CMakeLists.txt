@@ -101,6 +101,20 @@ if(EXISTS "${PROJECT_SOURCE_DIR}/src/sim/ardrone_sim_node.cpp")
   endforeach()
   install(TARGETS ardrone_sim RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
+# src/tools_ros/<name>.cpp -> <name>: command-line tools that read bags (calibrate_model), linked to the ROS glue.
+file(GLOB _ros_tool_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/tools_ros/*.cpp")
+foreach(_tool_src ${_ros_tool_sources})
+  get_filename_component(_tool ${_tool_src} NAME_WE)
+  add_executable(${_tool} ${_tool_src})
+  target_include_directories(${_tool} PRIVATE include ${catkin_INCLUDE_DIRS})
+  target_link_libraries(${_tool} ${_ros_glue} ardrone_nav_core ${catkin_LIBRARIES})
+  foreach(_gen ${_ros_generated_targets})
+    if(TARGET ${_gen})
+      add_dependencies(${_tool} ${_gen})
+    endif()
+  endforeach()
+  install(TARGETS ${_tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endforeach()
 
 # ---------------------------------------------------------------------------------------------------------------
 # Command-line tools (src/tools/<name>.cpp -> <name>), installed next to the nodes.
