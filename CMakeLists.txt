@@ -131,8 +131,8 @@ if(ARDRONE_NAV_TOOLS)
 endif()
 
 # Data the nodes and users read at run time, and the Python tools.
-install(DIRECTORY launch config worlds flightplans DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(PROGRAMS scripts/convert_ardrone_autonomy_bag scripts/extract_textures.py
+install(DIRECTORY launch config worlds flightplans rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(PROGRAMS scripts/convert_ardrone_autonomy_bag scripts/extract_textures.py scripts/mission_runner
         DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -208,6 +208,12 @@ if(CATKIN_ENABLE_TESTING)
   add_test(NAME tools_cli
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_tools_cli.py
                    --tools-dir ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+
+  # The launch files as roslaunch reads them: roslaunch-check, the nodes and parameters of sim.launch and
+  # ardrone.launch with their arguments, the rviz config, the install rules (in the devel space's environment).
+  add_test(NAME launch_files
+           COMMAND ${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_launch_files.py
+                   --source-dir ${PROJECT_SOURCE_DIR})
 
   # flightplan_check on every plan in flightplans/ (all valid) and on broken plans (every error, exit status 1).
   add_test(NAME flightplan_check

@@ -43,6 +43,9 @@
   <depend>libpcap</depend>
   <depend>yaml-cpp</depend>
 
+  <!-- launch/sim.launch and ardrone.launch with rviz:=true -->
+  <exec_depend>rviz</exec_depend>
+
   <test_depend>gtest</test_depend>
   <test_depend>benchmark</test_depend>
   <test_depend>rostest</test_depend>

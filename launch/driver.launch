@@ -14,6 +14,7 @@
   <arg name="image_encoding" default="mono8"/>
   <arg name="publish_tf" default="false"/>
   <arg name="outdoor" default="false"/>
+  <arg name="enable_video" default="true"/>
   <group ns="$(arg ns)">
     <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
     <node pkg="nodelet" type="nodelet" name="ardrone_driver" args="load ardrone_nav/Driver $(arg manager)"
@@ -25,6 +26,7 @@
       <param name="image_encoding" value="$(arg image_encoding)"/>
       <param name="publish_tf" value="$(arg publish_tf)"/>
       <param name="outdoor" value="$(arg outdoor)"/>
+      <param name="enable_video" value="$(arg enable_video)"/>
     </node>
   </group>
 </launch>

@@ -1,0 +1,27 @@
+<!-- A real Parrot AR.Drone 2.0 (join its Wi-Fi first): the ground stack in one nodelet manager (Driver,
+     StateEstimator, Autopilot: launch/stack.launch) on wall time, rviz as an option.
+       roslaunch ardrone_nav ardrone.launch                    # then rosservice call /autopilot/load_plan ..., start
+       roslaunch ardrone_nav ardrone.launch rviz:=true plan:=square.plan
+       roslaunch ardrone_nav ardrone.launch drone_ip:=192.168.1.12 outdoor:=true
+     Navdata only until the visual tracker exists: the estimate drifts (docs/autopilot.md). Keep a hand on
+     rosservice call /autopilot/land (lands at once, whatever the autopilot is doing). -->
+<launch>
+  <arg name="drone_ip" default="192.168.1.1"/>
+  <arg name="outdoor" default="false"/>
+  <arg name="manager" default="ardrone_manager"/>
+  <arg name="plan_directory" default="$(find ardrone_nav)/flightplans"/>
+  <arg name="plan" default=""/>
+  <arg name="rviz" default="false"/>
+  <arg name="rviz_config" default="$(find ardrone_nav)/rviz/ardrone_nav.rviz"/>
+
+  <param name="use_sim_time" value="false"/>
+  <include file="$(find ardrone_nav)/launch/stack.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="drone_ip" value="$(arg drone_ip)"/>
+    <arg name="outdoor" value="$(arg outdoor)"/>
+    <arg name="plan_directory" value="$(arg plan_directory)"/>
+    <arg name="plan" value="$(arg plan)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="rviz_config" value="$(arg rviz_config)"/>
+  </include>
+</launch>

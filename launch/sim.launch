@@ -1,0 +1,81 @@
+<!-- The simulated AR.Drone 2.0 (ardrone_sim, docs/simulator.md) and the ground stack in one nodelet manager
+     (Driver, StateEstimator, Autopilot: launch/stack.launch), on simulated time: the simulator publishes /clock.
+       roslaunch ardrone_nav sim.launch                                   # headless, then rosservice call ...
+       roslaunch ardrone_nav sim.launch rviz:=true                        # with rviz (and the camera image)
+       roslaunch ardrone_nav sim.launch plan:=square.plan navdata_delay:=0.1 real_time_factor:=0.5
+     then: rosservice call /autopilot/start (a plan given here is loaded, not started). scripts/run flies a whole
+     mission with it and writes a report. Video is rendered and streamed only with rviz or video:=true: the
+     navdata-only stack does not use it. -->
+<launch>
+  <!-- the simulator -->
+  <arg name="world" default="$(find ardrone_nav)/worlds/room.yaml"/>
+  <arg name="real_time_factor" default="1.0"/>
+  <arg name="seed" default="1"/>
+  <arg name="battery" default="1.0"/>
+  <arg name="start_x" default="0.0"/>
+  <arg name="start_y" default="0.0"/>
+  <arg name="start_yaw" default="0.0"/>
+  <arg name="trajectory_file" default=""/>  <!-- "": the simulator's default, $ROS_HOME/ardrone_sim_<date>.tum -->
+  <!-- the link (cfg/SimLink.cfg; changeable while running: rosrun dynamic_reconfigure dynparam set /ardrone_sim ...) -->
+  <arg name="navdata_delay" default="0.015"/>
+  <arg name="navdata_jitter" default="0.005"/>
+  <arg name="command_delay" default="0.015"/>
+  <arg name="command_jitter" default="0.005"/>
+  <arg name="video_delay" default="0.090"/>
+  <arg name="video_jitter" default="0.020"/>
+  <arg name="navdata_loss" default="0.0"/>
+  <arg name="command_loss" default="0.0"/>
+  <arg name="outages" default=""/>
+  <arg name="video_stalls" default=""/>
+  <!-- the drone's ports on 127.0.0.1 (several simulations side by side: other ports) -->
+  <arg name="at_port" default="5556"/>
+  <arg name="navdata_port" default="5554"/>
+  <arg name="video_port" default="5555"/>
+  <!-- the stack -->
+  <arg name="manager" default="ardrone_manager"/>
+  <arg name="plan_directory" default="$(find ardrone_nav)/flightplans"/>
+  <arg name="plan" default=""/>
+  <arg name="estimator_required" default="true"/>
+  <arg name="rviz" default="false"/>
+  <arg name="rviz_config" default="$(find ardrone_nav)/rviz/ardrone_nav.rviz"/>
+  <arg name="video" default="$(arg rviz)"/>
+
+  <param name="use_sim_time" value="true"/>
+  <node pkg="ardrone_nav" type="ardrone_sim" name="ardrone_sim" output="screen" required="true">
+    <param name="at_port" value="$(arg at_port)"/>
+    <param name="navdata_port" value="$(arg navdata_port)"/>
+    <param name="video_port" value="$(arg video_port)"/>
+    <param name="world" value="$(arg world)"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="battery" value="$(arg battery)"/>
+    <param name="start_x" value="$(arg start_x)"/>
+    <param name="start_y" value="$(arg start_y)"/>
+    <param name="start_yaw" value="$(arg start_yaw)"/>
+    <param name="video" value="$(arg video)"/>
+    <param name="navdata_delay" value="$(arg navdata_delay)"/>
+    <param name="navdata_jitter" value="$(arg navdata_jitter)"/>
+    <param name="command_delay" value="$(arg command_delay)"/>
+    <param name="command_jitter" value="$(arg command_jitter)"/>
+    <param name="video_delay" value="$(arg video_delay)"/>
+    <param name="video_jitter" value="$(arg video_jitter)"/>
+    <param name="navdata_loss" value="$(arg navdata_loss)"/>
+    <param name="command_loss" value="$(arg command_loss)"/>
+    <param name="outages" value="$(arg outages)"/>
+    <param name="video_stalls" value="$(arg video_stalls)"/>
+    <param if="$(eval trajectory_file != '')" name="trajectory_file" value="$(arg trajectory_file)"/>
+  </node>
+  <include file="$(find ardrone_nav)/launch/stack.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="drone_ip" value="127.0.0.1"/>
+    <arg name="at_port" value="$(arg at_port)"/>
+    <arg name="navdata_port" value="$(arg navdata_port)"/>
+    <arg name="video_port" value="$(arg video_port)"/>
+    <arg name="enable_video" value="$(arg video)"/>
+    <arg name="plan_directory" value="$(arg plan_directory)"/>
+    <arg name="plan" value="$(arg plan)"/>
+    <arg name="estimator_required" value="$(arg estimator_required)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="rviz_config" value="$(arg rviz_config)"/>
+  </include>
+</launch>
