@@ -1,7 +1,8 @@
 // calibrate_model BAG: fits the StateEstimator's prediction model constants c1..c8 (method.md §6) to a recorded
 // flight (navdata and cmd_vel), prints them beside the defaults with the fit's residuals and the prediction error
-// of both sets on the bag, and writes a YAML file of StateEstimator parameters (docs/calibration.md). The fit is
-// the core's calibrateModel() (core/estimation/model_calibration.h); this file only reads the bag.
+// of both sets on the bag (and, with --validate, on another flight), and writes a YAML file of StateEstimator
+// parameters (docs/calibration.md). The fit and the score are the core's calibrateModel() and scorePrediction()
+// (core/estimation/model_calibration.h); this file only reads bags and prints.
 //
 // Stamps: navdata at header.stamp (the driver's drone-clock stamp; the bag time when it is zero), cmd_vel (no
 // header) at the bag time, i.e. when it was published, as the StateEstimator nodelet stamps it on arrival.
@@ -38,7 +39,7 @@ constexpr const char* kTwist = "geometry_msgs/Twist";
 
 void usage(FILE* out) {
   std::fprintf(out,
-               "usage: calibrate_model BAG [--navdata-topic T] [--cmd-topic T] [--yaml OUT] [options]\n"
+               "usage: calibrate_model BAG [--navdata-topic T] [--cmd-topic T] [--yaml OUT] [--validate BAG2] [options]\n"
                "  Fits the StateEstimator's model constants c1..c8 to a recorded flight (navdata and cmd_vel,\n"
                "  e.g. `rosbag record ardrone/navdata cmd_vel`), prints them beside the defaults with the\n"
                "  residuals of the fit and the prediction error of both sets, and writes StateEstimator\n"
@@ -46,6 +47,8 @@ void usage(FILE* out) {
                "  --navdata-topic T    ardrone_nav/Navdata or ardrone_autonomy/Navdata (default ardrone/navdata)\n"
                "  --cmd-topic T        geometry_msgs/Twist (default cmd_vel)\n"
                "  --yaml OUT           write the fitted constants as StateEstimator parameters\n"
+               "  --validate BAG2      also score both sets on another flight (same topics); that score then\n"
+               "                       decides whether the fit beats the defaults\n"
                "  --delay S            use this control delay (s) instead of searching 0..0.3 s\n"
                "  --vertical-source altitude|navdata\n"
                "                       the vertical speed from the sonar altitude (default) or navdata vz\n"
@@ -109,6 +112,97 @@ struct Loaded {
   std::size_t navdata = 0, flying = 0, commands = 0, unreadable = 0;
 };
 
+// Reads the navdata and command topics of one bag; false (after a message naming the problem) when it cannot.
+bool loadBag(const std::string& path, const std::string& navdata_topic, const std::string& cmd_topic, Loaded& in) {
+  const std::string nav = bare(navdata_topic), cmd = bare(cmd_topic);
+  try {
+    rosbag::Bag bag;
+    bag.open(path, rosbag::bagmode::Read);
+    std::map<std::string, std::string> types;  // bare topic -> type
+    {
+      rosbag::View all(bag);
+      for (const rosbag::ConnectionInfo* c : all.getConnections()) types[bare(c->topic)] = c->datatype;
+    }
+    auto topicList = [&types]() {
+      std::string s;
+      for (const auto& t : types) s += "\n  /" + t.first + " (" + t.second + ")";
+      return s.empty() ? std::string(" none: the bag is empty") : s;
+    };
+    if (!types.count(nav)) {
+      std::fprintf(stderr, "calibrate_model: %s has no navdata topic /%s (--navdata-topic); its topics:%s\n",
+                   path.c_str(), nav.c_str(), topicList().c_str());
+      return false;
+    }
+    if (types[nav] != kNavdata && types[nav] != kAutonomyNavdata) {
+      std::fprintf(stderr, "calibrate_model: /%s in %s is %s, not %s or %s\n", nav.c_str(), path.c_str(),
+                   types[nav].c_str(), kNavdata, kAutonomyNavdata);
+      return false;
+    }
+    if (!types.count(cmd)) {
+      std::fprintf(stderr, "calibrate_model: %s has no command topic /%s (--cmd-topic); its topics:%s\n",
+                   path.c_str(), cmd.c_str(), topicList().c_str());
+      return false;
+    }
+    if (types[cmd] != kTwist) {
+      std::fprintf(stderr, "calibrate_model: /%s in %s is %s, not %s\n", cmd.c_str(), path.c_str(),
+                   types[cmd].c_str(), kTwist);
+      return false;
+    }
+    rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{"/" + nav, nav, "/" + cmd, cmd}));
+    for (const rosbag::MessageInstance& mi : view) {
+      const std::string topic = bare(mi.getTopic());
+      const double bag_time = mi.getTime().toSec();
+      if (topic == nav) {
+        ardrone_nav::Navdata msg;
+        if (mi.getDataType() == kAutonomyNavdata) {
+          if (!readAutonomyNavdata(mi, msg)) {
+            ++in.unreadable;
+            continue;
+          }
+        } else {
+          const ardrone_nav::Navdata::ConstPtr p = mi.instantiate<ardrone_nav::Navdata>();
+          if (!p) {
+            ++in.unreadable;
+            continue;
+          }
+          msg = *p;
+        }
+        est::RecordedNavdata r;
+        r.m = ardrone_nav::toMeasurement(msg);
+        if (msg.header.stamp.isZero()) r.m.stamp = bag_time;
+        r.flying = flyingState(msg.state);
+        in.flying += r.flying ? 1 : 0;
+        ++in.navdata;
+        in.recording.navdata.push_back(r);
+      } else {
+        const geometry_msgs::Twist::ConstPtr t = mi.instantiate<geometry_msgs::Twist>();
+        if (!t) {
+          ++in.unreadable;
+          continue;
+        }
+        in.recording.commands.push_back(ardrone_nav::toCommand(*t, bag_time));
+        ++in.commands;
+      }
+    }
+  } catch (const rosbag::BagException& e) {
+    std::fprintf(stderr, "calibrate_model: cannot read %s: %s\n", path.c_str(), e.what());
+    return false;
+  }
+  std::printf("calibrate_model: %s\n  %zu navdata on /%s (%zu in flight), %zu commands on /%s%s\n", path.c_str(),
+              in.navdata, nav.c_str(), in.flying, in.commands, cmd.c_str(),
+              in.unreadable ? " (some messages unreadable, skipped)" : "");
+  if (in.navdata == 0) {
+    std::fprintf(stderr, "calibrate_model: %s: no messages on /%s\n", path.c_str(), nav.c_str());
+    return false;
+  }
+  if (in.commands == 0) {
+    std::fprintf(stderr, "calibrate_model: %s: no messages on /%s: the responses to commands cannot be fitted\n",
+                 path.c_str(), cmd.c_str());
+    return false;
+  }
+  return true;
+}
+
 void printPair(const est::PairFit& p, est::ModelPair which) {
   std::printf("  %-20s %7zu %8.1f s %10.4g %-6s %7.3f   %s\n", est::modelPairName(which), p.windows, p.excited_time,
               p.residual_rms, p.residual_unit, p.relative_residual, p.fitted ? "fitted" : "REFUSED");
@@ -119,17 +213,16 @@ void printScore(const char* label, const est::PredictionScore& s) {
               s.yaw_rms / est::kDegToRad, s.velocity_rms, s.position_rms, s.altitude_rms, s.score);
 }
 
-bool writeYaml(const std::string& path, const std::string& bag, const est::CalibrationResult& r,
-               const est::ModelConstants& defaults, const est::PredictionScore& fitted,
-               const est::PredictionScore& base) {
+bool writeYaml(const std::string& path, const std::string& bag, const std::string& validated,
+               const est::CalibrationResult& r, const est::ModelConstants& defaults,
+               const est::PredictionScore& fitted, const est::PredictionScore& base) {
   std::ofstream out(path);
   if (!out) return false;
   char line[256];
   out << "# StateEstimator model constants fitted by calibrate_model (docs/calibration.md) from\n# " << bag << "\n";
-  std::snprintf(line, sizeof(line),
-                "# %.1f s of flight; prediction score over the bag %.3f (defaults %.3f, ratio %.3f).\n",
+  std::snprintf(line, sizeof(line), "# %.1f s of flight; prediction score %.3f (defaults %.3f, ratio %.3f) on\n",
                 r.flight_time, fitted.score, base.score, base.score > 0 ? fitted.score / base.score : 0.0);
-  out << line;
+  out << line << "# " << (validated.empty() ? bag + " (the same flight)" : validated) << "\n";
   out << "# Load into the nodelet's private namespace, e.g. <rosparam command=\"load\" file=\"...\"/> inside its\n"
          "# <node> tag, or `rosparam load FILE /state_estimator` before it is loaded.\n";
   struct Entry {
@@ -173,7 +266,7 @@ bool writeYaml(const std::string& path, const std::string& bag, const est::Calib
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string bag_path, navdata_topic = "ardrone/navdata", cmd_topic = "cmd_vel", yaml;
+  std::string bag_path, validate_path, navdata_topic = "ardrone/navdata", cmd_topic = "cmd_vel", yaml;
   est::CalibrationOptions options;
   est::PredictionScoreOptions score_options;
   bool allow_partial = false, force = false;
@@ -189,6 +282,8 @@ int main(int argc, char** argv) {
       cmd_topic = argv[++i];
     } else if (a == "--yaml" && has_value) {
       yaml = argv[++i];
+    } else if (a == "--validate" && has_value) {
+      validate_path = argv[++i];
     } else if (a == "--delay" && has_value) {
       if (!parseSeconds(argv[++i], 0.0, 1.0, options.control_delay)) {
         std::fprintf(stderr, "calibrate_model: --delay takes seconds in [0, 1], not '%s'\n", argv[i]);
@@ -229,94 +324,11 @@ int main(int argc, char** argv) {
   }
   score_options.recording = options.recording;
 
-  // ----- read the bag -----
+  // ----- read the bags -----
   Loaded in;
-  try {
-    rosbag::Bag bag;
-    bag.open(bag_path, rosbag::bagmode::Read);
-    std::map<std::string, std::string> types;  // bare topic -> type
-    {
-      rosbag::View all(bag);
-      for (const rosbag::ConnectionInfo* c : all.getConnections()) types[bare(c->topic)] = c->datatype;
-    }
-    auto topicList = [&types]() {
-      std::string s;
-      for (const auto& t : types) s += "\n  /" + t.first + " (" + t.second + ")";
-      return s.empty() ? std::string(" none: the bag is empty") : s;
-    };
-    const std::string nav = bare(navdata_topic), cmd = bare(cmd_topic);
-    if (!types.count(nav)) {
-      std::fprintf(stderr, "calibrate_model: %s has no navdata topic /%s (--navdata-topic); its topics:%s\n",
-                   bag_path.c_str(), nav.c_str(), topicList().c_str());
-      return 1;
-    }
-    if (types[nav] != kNavdata && types[nav] != kAutonomyNavdata) {
-      std::fprintf(stderr, "calibrate_model: /%s in %s is %s, not %s or %s\n", nav.c_str(), bag_path.c_str(),
-                   types[nav].c_str(), kNavdata, kAutonomyNavdata);
-      return 1;
-    }
-    if (!types.count(cmd)) {
-      std::fprintf(stderr, "calibrate_model: %s has no command topic /%s (--cmd-topic); its topics:%s\n",
-                   bag_path.c_str(), cmd.c_str(), topicList().c_str());
-      return 1;
-    }
-    if (types[cmd] != kTwist) {
-      std::fprintf(stderr, "calibrate_model: /%s in %s is %s, not %s\n", cmd.c_str(), bag_path.c_str(),
-                   types[cmd].c_str(), kTwist);
-      return 1;
-    }
-    rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{"/" + nav, nav, "/" + cmd, cmd}));
-    for (const rosbag::MessageInstance& mi : view) {
-      const std::string topic = bare(mi.getTopic());
-      const double bag_time = mi.getTime().toSec();
-      if (topic == nav) {
-        ardrone_nav::Navdata msg;
-        if (mi.getDataType() == kAutonomyNavdata) {
-          if (!readAutonomyNavdata(mi, msg)) {
-            ++in.unreadable;
-            continue;
-          }
-        } else {
-          const ardrone_nav::Navdata::ConstPtr p = mi.instantiate<ardrone_nav::Navdata>();
-          if (!p) {
-            ++in.unreadable;
-            continue;
-          }
-          msg = *p;
-        }
-        est::RecordedNavdata r;
-        r.m = ardrone_nav::toMeasurement(msg);
-        if (msg.header.stamp.isZero()) r.m.stamp = bag_time;
-        r.flying = flyingState(msg.state);
-        in.flying += r.flying ? 1 : 0;
-        ++in.navdata;
-        in.recording.navdata.push_back(r);
-      } else {
-        const geometry_msgs::Twist::ConstPtr t = mi.instantiate<geometry_msgs::Twist>();
-        if (!t) {
-          ++in.unreadable;
-          continue;
-        }
-        in.recording.commands.push_back(ardrone_nav::toCommand(*t, bag_time));
-        ++in.commands;
-      }
-    }
-  } catch (const rosbag::BagException& e) {
-    std::fprintf(stderr, "calibrate_model: cannot read %s: %s\n", bag_path.c_str(), e.what());
-    return 1;
-  }
-  std::printf("calibrate_model: %s\n  %zu navdata on /%s (%zu in flight), %zu commands on /%s%s\n", bag_path.c_str(),
-              in.navdata, bare(navdata_topic).c_str(), in.flying, in.commands, bare(cmd_topic).c_str(),
-              in.unreadable ? " (some messages unreadable, skipped)" : "");
-  if (in.navdata == 0) {
-    std::fprintf(stderr, "calibrate_model: %s: no messages on /%s\n", bag_path.c_str(), bare(navdata_topic).c_str());
-    return 1;
-  }
-  if (in.commands == 0) {
-    std::fprintf(stderr, "calibrate_model: %s: no messages on /%s: the responses to commands cannot be fitted\n",
-                 bag_path.c_str(), bare(cmd_topic).c_str());
-    return 1;
-  }
+  if (!loadBag(bag_path, navdata_topic, cmd_topic, in)) return 1;
+  Loaded check;
+  if (!validate_path.empty() && !loadBag(validate_path, navdata_topic, cmd_topic, check)) return 1;
 
   // ----- fit and score -----
   const est::CalibrationResult r = est::calibrateModel(in.recording, options);
@@ -344,23 +356,37 @@ int main(int argc, char** argv) {
     std::printf("  c%-8d %9.4g %9s  %s\n", i + 1, dv[i], value, what[i]);
   }
 
+  // Scored on the bag itself (in sample), and with --validate on another flight (out of sample), which then
+  // decides whether the fit is better than the defaults.
   score_options.control_delay = r.control_delay;
-  const est::PredictionScore fitted = est::scorePrediction(in.recording, c, score_options);
-  const est::PredictionScore base = est::scorePrediction(in.recording, defaults, score_options);
-  if (!fitted.error.empty() || !base.error.empty()) {
-    std::fprintf(stderr, "calibrate_model: %s: cannot score the prediction: %s\n", bag_path.c_str(),
-                 (fitted.error.empty() ? base.error : fitted.error).c_str());
-    return 1;
-  }
-  std::printf("\n  prediction error over %.2f s open-loop horizons (%zu starts; %zu skipped while the firmware "
-              "hovered):\n",
-              score_options.horizon, fitted.horizons, fitted.hover_skipped);
-  std::printf("  %-9s %12s %11s %12s %10s %10s %8s\n", "", "attitude", "yaw", "velocity", "position", "altitude",
-              "score");
-  printScore("defaults", base);
-  printScore("fitted", fitted);
-  const double ratio = base.score > 0.0 ? fitted.score / base.score : 1.0;
-  std::printf("  score ratio fitted / defaults: %.3f (lower is better)\n", ratio);
+  struct Scores {
+    est::PredictionScore fitted, base;
+  };
+  auto scoreOn = [&](const Loaded& bag, const std::string& path, Scores& out) {
+    out.fitted = est::scorePrediction(bag.recording, c, score_options);
+    out.base = est::scorePrediction(bag.recording, defaults, score_options);
+    const std::string& error = out.fitted.error.empty() ? out.base.error : out.fitted.error;
+    if (!error.empty()) {
+      std::fprintf(stderr, "calibrate_model: %s: cannot score the prediction: %s\n", path.c_str(), error.c_str());
+      return false;
+    }
+    std::printf("\n  prediction error on %s over %.2f s open-loop horizons (%zu starts; %zu skipped while the "
+                "firmware hovered):\n",
+                path.c_str(), score_options.horizon, out.fitted.horizons, out.fitted.hover_skipped);
+    std::printf("  %-9s %12s %11s %12s %10s %10s %8s\n", "", "attitude", "yaw", "velocity", "position", "altitude",
+                "score");
+    printScore("defaults", out.base);
+    printScore("fitted", out.fitted);
+    std::printf("  score ratio fitted / defaults: %.3f (lower is better)\n",
+                out.base.score > 0.0 ? out.fitted.score / out.base.score : 1.0);
+    return true;
+  };
+  Scores own, other;
+  if (!scoreOn(in, bag_path, own)) return 1;
+  if (!validate_path.empty() && !scoreOn(check, validate_path, other)) return 1;
+  const Scores& judge = validate_path.empty() ? own : other;
+  const std::string& judged = validate_path.empty() ? bag_path : validate_path;
+  const double ratio = judge.base.score > 0.0 ? judge.fitted.score / judge.base.score : 1.0;
 
   if (!r.ok()) {
     std::fprintf(stderr, "\ncalibrate_model: %s: not every pair could be fitted:\n%s\n", bag_path.c_str(),
@@ -371,13 +397,13 @@ int main(int argc, char** argv) {
     }
   }
   if (ratio >= 1.0) {
-    std::fprintf(stderr, "\ncalibrate_model: %s: the fitted constants predict the bag no better than the defaults "
+    std::fprintf(stderr, "\ncalibrate_model: %s: the fitted constants predict it no better than the defaults "
                  "(ratio %.3f)%s\n",
-                 bag_path.c_str(), ratio, force ? "" : "; nothing written (--force writes them anyway)");
+                 judged.c_str(), ratio, force ? "" : "; nothing written (--force writes them anyway)");
     if (!force) return 1;
   }
   if (!yaml.empty()) {
-    if (!writeYaml(yaml, bag_path, r, defaults, fitted, base)) {
+    if (!writeYaml(yaml, bag_path, validate_path, r, defaults, judge.fitted, judge.base)) {
       std::fprintf(stderr, "calibrate_model: cannot write %s\n", yaml.c_str());
       return 1;
     }

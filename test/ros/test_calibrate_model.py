@@ -172,11 +172,11 @@ def navdata_message(cls, t, s, sonar, rng):
 
 
 def write_bag(path, duration, cls=Navdata, yaw_commands=True, navdata_topic='/ardrone/navdata',
-              cmd_topic='/cmd_vel', with_commands=True):
-    rng = random.Random(11)
+              cmd_topic='/cmd_vel', with_commands=True, seed=3):
+    rng = random.Random(seed + 8)
     sonar = 0.0
     with rosbag.Bag(path, 'w') as bag:
-        for i, (t, s, u) in enumerate(model_flight(duration, yaw_commands)):
+        for i, (t, s, u) in enumerate(model_flight(duration, yaw_commands, seed)):
             if i % 8 == 0:
                 sonar = s['z'] + rng.gauss(0.0, 0.005)  # 25 Hz, held
             stamp = genpy.Time.from_sec(T0 + t)
@@ -241,6 +241,22 @@ class CalibrateModel(unittest.TestCase):
         finally:
             proc.terminate()
             proc.wait(timeout=10)
+
+    def test_validates_on_another_flight(self):
+        other = self.path('other.bag')
+        write_bag(other, 30.0, seed=4)
+        out = self.path('validated.yaml')
+        result = self.run_tool(self.good, '--validate', other, '--yaml', out)
+        self.assertEqual(result.returncode, 0, result.stdout + result.stderr)
+        self.assertIn('prediction error on %s' % self.good, result.stdout)
+        self.assertIn('prediction error on %s' % other, result.stdout)
+        with open(out) as f:
+            text = f.read()
+        self.assertIn(other, text)
+        self.check_constants(yaml.safe_load(text))
+        result = self.run_tool(self.good, '--validate', self.path('nothing.bag'))
+        self.assertEqual(result.returncode, 1)
+        self.assertIn('nothing.bag', result.stderr)
 
     def test_reads_ardrone_autonomy_navdata(self):
         bag = self.path('autonomy.bag')
