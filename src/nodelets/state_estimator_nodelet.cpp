@@ -26,6 +26,7 @@
 #include "ardrone_nav/Navdata.h"
 #include "ardrone_nav/StateEstimatorConfig.h"
 #include "ardrone_nav/TrackerState.h"
+#include "ardrone_nav/core/protocol/navdata.h"
 #include "ardrone_nav/ros/estimator_ros.h"
 
 namespace ardrone_nav {
@@ -33,6 +34,8 @@ namespace ardrone_nav {
 namespace est = core::estimation;
 
 namespace {
+
+constexpr std::uint32_t kNavdataBootstrapBit = static_cast<std::uint32_t>(core::NavdataState::NavdataBootstrap);
 
 geometry_msgs::TransformStamped toTransform(const Eigen::Isometry3d& T, const ros::Time& stamp,
                                             const std::string& parent, const std::string& child) {
@@ -108,6 +111,10 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
     // Every navdata packet is a measurement the filter fuses at its own time (the delays are modelled), so none
     // is dropped: a queue, not 1. The latency-critical output, estimator/predicted, has queue 1 at its consumer.
     navdata_sub_ = nh.subscribe<Navdata>("ardrone/navdata", 50, [this](const Navdata::ConstPtr& m) {
+      // A bootstrap packet (state bit 11, before the driver's configuration) carries no options: its zeros are no
+      // measurement, and as the first one they would start the filter's yaw baseline and the odometry-only path's
+      // alignment on yaw 0 (the path then turned by the navdata yaw's offset).
+      if (m->ardrone_state & kNavdataBootstrapBit) return;
       Lock lock(mutex_);
       estimator_->addNavdata(toMeasurement(*m));
     });

@@ -27,6 +27,7 @@
 
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
 #include <nodelet/NodeletLoad.h>
 #include <nodelet/NodeletUnload.h>
 #include <ros/ros.h>
@@ -89,6 +90,10 @@ class Topics {
     subs_.push_back(nh.subscribe<nav_msgs::Odometry>("estimator/odometry", 4000, [this](const auto& m) {
       std::lock_guard<std::mutex> l(mutex_);
       estimate_.push_back(toSample(*m));
+    }));
+    subs_.push_back(nh.subscribe<nav_msgs::Path>("estimator/odometry_only_path", 1, [this](const auto& m) {
+      std::lock_guard<std::mutex> l(mutex_);
+      odometry_path_ = m;
     }));
     subs_.push_back(nh.subscribe<AutopilotStatus>("autopilot/status", 100, [this](const auto& m) {
       std::lock_guard<std::mutex> l(mutex_);
@@ -169,6 +174,7 @@ class Topics {
   std::mutex mutex_;
   std::vector<ros::Subscriber> subs_;
   std::deque<Sample> truth_, predicted_, estimate_;
+  nav_msgs::Path::ConstPtr odometry_path_;
   double predicted_arrival_ = -1.0;
   std::vector<std::string> last_events_;
   std::vector<Event> events_;
@@ -386,6 +392,24 @@ TEST(MissionSim, FourWaypointsNavdataOnlyAgainstGroundTruth) {
               std::sqrt((est.x - truth.x) * (est.x - truth.x) + (est.y - truth.y) * (est.y - truth.y) +
                         (est.z - truth.z) * (est.z - truth.z)),
               std::hypot(est.x - truth.x, est.y - truth.y), wrap(est.yaw - truth.yaw) / kDeg);
+
+  // Without vision the estimate's horizontal position is the navdata dead reckoning, so the odometry-only path
+  // (aligned in map where dead reckoning started) must lie on it: a misaligned path shows here.
+  const auto path = g_topics->with([](Topics& t) { return t.odometry_path_; });
+  ASSERT_TRUE(path && !path->poses.empty()) << "no estimator/odometry_only_path";
+  double path_worst = 0.0;
+  int compared = 0;
+  for (const auto& p : path->poses) {
+    Sample e;
+    const double t = p.header.stamp.toSec();
+    if (t < t0 || !g_topics->with([&](Topics& s) { return Topics::at(s.estimate_, t, e, 0.1); })) continue;
+    path_worst = std::max(path_worst, std::hypot(p.pose.position.x - e.x, p.pose.position.y - e.y));
+    ++compared;
+  }
+  std::printf("mission_sim: odometry-only path against the estimate: %d poses, largest horizontal difference %.3f m\n",
+              compared, path_worst);
+  EXPECT_GT(compared, 50);
+  EXPECT_LT(path_worst, 0.15) << "estimator/odometry_only_path is not aligned with the estimate";
 }
 
 TEST(MissionSim, InvalidPlanIsRefusedAndTheDroneKeepsHolding) {
