@@ -32,6 +32,7 @@ geometry_msgs/Vector3 slam_translation  # m
 # The tracker
 uint8 tracker_state             # TrackerState.state as last received (INITIALIZING 0, GOOD 1, DODGY 2, LOST 3)
 bool vision_active              # a visual position was fused within the last ~active_timeout
+bool navdata_stale              # no navdata for ~navdata_timeout: estimator/predicted is not published
 
 # The delays in use (s): measurement time = stamp - delay; a command acts at its stamp + control delay
 float64 navdata_delay

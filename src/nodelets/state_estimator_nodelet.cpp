@@ -116,6 +116,7 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
       // alignment on yaw 0 (the path then turned by the navdata yaw's offset).
       if (m->ardrone_state & kNavdataBootstrapBit) return;
       Lock lock(mutex_);
+      last_navdata_arrival_ = ros::Time::now();
       estimator_->addNavdata(toMeasurement(*m));
     });
     // cmd_vel has no stamp: it is stamped at arrival, which is when the driver takes it for its next PCMD.
@@ -185,10 +186,28 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
       Lock lock(mutex_);
       const est::EstimateSnapshot estimate = estimator_->estimate();
       if (!estimate.valid) return;
-      toOdometry(estimator_->predictAhead(now.toSec()), params_.map_frame, params_.base_frame, *predicted);
+      // Without navdata the prediction would be flown blind on the commands alone: stop it, so that the
+      // autopilot's stale-state timeout hands the drone to the firmware's hover (docs/estimator.md).
+      const bool navdata_stale = !last_navdata_arrival_.isZero() && now >= last_navdata_arrival_ &&
+                                 (now - last_navdata_arrival_).toSec() > params_.navdata_timeout;
+      if (navdata_stale != navdata_stale_) {
+        navdata_stale_ = navdata_stale;
+        if (navdata_stale) {
+          NODELET_WARN("StateEstimator: no navdata for %.0f ms: estimator/predicted stops until navdata returns",
+                       1e3 * params_.navdata_timeout);
+        } else {
+          NODELET_INFO("StateEstimator: navdata is back: estimator/predicted resumes");
+        }
+      }
+      if (navdata_stale) {
+        predicted.reset();
+      } else {
+        toOdometry(estimator_->predictAhead(now.toSec()), params_.map_frame, params_.base_frame, *predicted);
+      }
       if (tick_ % state_every_ == 0) {
         state = boost::make_shared<FilterState>();
         toFilterState(*estimator_, params_.map_frame, *state);
+        state->navdata_stale = navdata_stale;
         odometry = boost::make_shared<nav_msgs::Odometry>();
         toOdometry(estimate, params_.map_frame, params_.base_frame, *odometry);
         core::DeadReckoningOutput dr;
@@ -224,7 +243,7 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
         }
       }
     }
-    predicted_pub_.publish(predicted);
+    if (predicted) predicted_pub_.publish(predicted);
     if (state) state_pub_.publish(state);
     if (odometry) odometry_pub_.publish(odometry);
     if (!transforms.empty()) tf_->sendTransform(transforms);
@@ -275,7 +294,9 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
   }
 
   EstimatorParameters params_;
-  std::mutex mutex_;  // guards estimator_, the paths and the warning counters
+  std::mutex mutex_;  // guards estimator_, the paths, the warning counters and the navdata arrival
+  ros::Time last_navdata_arrival_;  // ROS time of the latest ardrone/navdata message (zero: none yet)
+  bool navdata_stale_ = false;
   std::unique_ptr<est::StateEstimator> estimator_;
   boost::recursive_mutex reconfigure_mutex_;  // the server's own: updateConfig() from onInit cannot deadlock
   std::unique_ptr<dynamic_reconfigure::Server<StateEstimatorConfig>> reconfigure_;

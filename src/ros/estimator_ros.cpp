@@ -130,6 +130,7 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   out.path_rate = p.number("path_rate", out.path_rate, 0.01, 100.0);
   out.path_length = p.integer("path_length", out.path_length, 1, 1000000);
   out.warn_period = p.number("warn_period", out.warn_period, 0.1, 3600.0);
+  out.navdata_timeout = p.number("navdata_timeout", out.navdata_timeout, 0.02, 10.0);
   for (const std::string* f : {&out.map_frame, &out.odom_frame, &out.base_frame, &out.camera_frame}) {
     if (f->empty()) p.fail("frames", "a frame id is empty");
   }

@@ -25,6 +25,7 @@
 #include <tuple>
 #include <vector>
 
+#include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
@@ -509,6 +510,49 @@ TEST(MissionSim, StaleStateFallsBackToFirmwareHover) {
   for (const Event& e : eventsSince(t_unload)) fresh_event = fresh_event || e.text.find("state_fresh") != std::string::npos;
   EXPECT_TRUE(fresh_event);
   // Hold where the drone is now, in the new map frame.
+  EXPECT_TRUE(trigger("autopilot/hover").success);
+  sleepSim(1.0);
+}
+
+TEST(MissionSim, NavdataOutageFallsBackToFirmwareHover) {
+  auto s = status();
+  ASSERT_TRUE(s && s->flight_state == "flying" && s->mode == "running") << "the previous case left the drone down";
+  ASSERT_TRUE(waitFor([] { return status()->fallbacks.empty(); }, 3.0));
+
+  // 0.6 s without navdata (commands still reach the drone, so its own watchdog does not act): shorter than the
+  // driver's link-loss timeout, so only the estimator can notice. Its estimator/predicted stops after
+  // ~navdata_timeout and the autopilot's stale-state timeout sends firmware hover, instead of flying the blind
+  // prediction.
+  const double start = ros::Time::now().toSec() + 0.5;
+  char outage[64];
+  std::snprintf(outage, sizeof outage, "%.3f:0.6:navdata", start);
+  dynamic_reconfigure::Reconfigure srv;
+  dynamic_reconfigure::StrParameter p;
+  p.name = "outages";
+  p.value = outage;
+  srv.request.config.strs.push_back(p);
+  ASSERT_TRUE(ros::service::waitForService("ardrone_sim/set_parameters", ros::Duration(5.0)));
+  ASSERT_TRUE(ros::service::call("ardrone_sim/set_parameters", srv));
+  ASSERT_TRUE(waitFor([] {
+    auto st = status();
+    return st && has(st->fallbacks, "stale_state");
+  }, 3.0)) << "no stale_state fallback during a 0.6 s navdata outage";
+  const double t_stale = status()->header.stamp.toSec();
+  ASSERT_TRUE(waitFor([] { return simStatus() && simStatus()->pcmd_flag == 0; }, 1.0))
+      << "the drone never received PCMD flag 0 (firmware hover) during the navdata outage";
+  std::printf("mission_sim: navdata outage from %.2f s for 0.6 s: stale_state in autopilot/status by %.2f s "
+              "(%.0f ms), PCMD flag 0 at the drone\n", start, t_stale, 1e3 * (t_stale - start));
+  EXPECT_LT(t_stale - start, 0.25 + 0.11 + 0.15) << "~navdata_timeout + the autopilot's timeout + its status period";
+
+  // Navdata returns: control resumes by itself and holds.
+  EXPECT_TRUE(waitFor([] {
+    auto st = status();
+    return st && st->fallbacks.empty() && st->state_age >= 0 && st->state_age < 0.1;
+  }, 3.0)) << "control did not resume after the navdata outage";
+  EXPECT_TRUE(waitFor([] { return simStatus()->pcmd_flag == 1; }, 2.0));
+  Sample truth;
+  ASSERT_TRUE(truthInMap(ros::Time::now().toSec() - 0.05, truth));
+  EXPECT_GT(truth.z, 0.5) << "the drone sank during the outage";
   EXPECT_TRUE(trigger("autopilot/hover").success);
   sleepSim(1.0);
 }

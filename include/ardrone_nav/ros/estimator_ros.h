@@ -38,6 +38,9 @@ struct EstimatorParameters {
   double path_rate = 5.0;          ///< Hz at which a pose is appended to the paths
   int path_length = 3000;          ///< poses kept per path
   double warn_period = 5.0;        ///< s between warnings about rejected input
+  /// s without a navdata message after which estimator/predicted stops (the estimate would be a blind prediction
+  /// from the commands): the autopilot's stale-state timeout then sends firmware hover.
+  double navdata_timeout = 0.25;
 };
 
 /// The error of readEstimatorParameters(): what() lists every bad parameter, one per line.
