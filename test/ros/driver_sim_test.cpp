@@ -31,8 +31,12 @@
 #include "ardrone_nav/SimStatus.h"
 #include "ardrone_nav/core/net/socket.h"
 #include "ardrone_nav/core/protocol/navdata.h"
+#include "sim_wait.h"
 
 namespace {
+
+using ardrone_nav_test::sleepSim;
+using ardrone_nav_test::waitFor;
 
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kG = 9.80665;
@@ -130,27 +134,6 @@ class Topics {
 
 ros::NodeHandle* g_nh = nullptr;
 Topics* g_topics = nullptr;
-
-// Waits until pred() holds, for at most `sim_seconds` of sim time and `wall_seconds` of wall time.
-bool waitFor(const std::function<bool()>& pred, double sim_seconds, double wall_seconds = 60.0) {
-  const ros::WallTime wall_end = ros::WallTime::now() + ros::WallDuration(wall_seconds);
-  ros::Time sim_end;
-  while (ros::ok() && ros::WallTime::now() < wall_end) {
-    if (pred()) return true;
-    const ros::Time now = ros::Time::now();
-    if (!now.isZero()) {
-      if (sim_end.isZero()) sim_end = now + ros::Duration(sim_seconds);
-      if (now > sim_end) break;
-    }
-    ros::WallDuration(0.005).sleep();
-  }
-  return pred();
-}
-
-void sleepSim(double seconds) {
-  const ros::Time end = ros::Time::now() + ros::Duration(seconds);
-  waitFor([&] { return ros::Time::now() >= end; }, seconds + 1.0, 10.0 * seconds + 30.0);
-}
 
 ardrone_nav::LinkStatus::ConstPtr link() {
   return g_topics->with([](Topics& t) { return t.link_; });

@@ -24,8 +24,11 @@
 #include "ardrone_nav/FilterState.h"
 #include "ardrone_nav/LinkStatus.h"
 #include "ardrone_nav/Navdata.h"
+#include "sim_wait.h"
 
 namespace {
+
+using ardrone_nav_test::waitFor;
 
 constexpr double kDeg = M_PI / 180.0;
 
@@ -129,21 +132,6 @@ class Topics {
 
 ros::NodeHandle* g_nh = nullptr;
 Topics* g_topics = nullptr;
-
-bool waitFor(const std::function<bool()>& pred, double sim_seconds, double wall_seconds = 120.0) {
-  const ros::WallTime wall_end = ros::WallTime::now() + ros::WallDuration(wall_seconds);
-  ros::Time sim_end;
-  while (ros::ok() && ros::WallTime::now() < wall_end) {
-    if (pred()) return true;
-    const ros::Time now = ros::Time::now();
-    if (!now.isZero()) {
-      if (sim_end.isZero()) sim_end = now + ros::Duration(sim_seconds);
-      if (now > sim_end) break;
-    }
-    ros::WallDuration(0.005).sleep();
-  }
-  return pred();
-}
 
 // Publishes `twist` at 50 Hz for `seconds` of sim time (all zero: the driver's hover).
 void fly(ros::Publisher& pub, double x, double y, double z, double yaw, double seconds) {

@@ -39,10 +39,14 @@
 #include "ardrone_nav/LoadPlan.h"
 #include "ardrone_nav/Navdata.h"
 #include "ardrone_nav/SimStatus.h"
+#include "sim_wait.h"
 
 using namespace ardrone_nav;
 
 namespace {
+
+using ardrone_nav_test::sleepSim;
+using ardrone_nav_test::waitFor;
 
 constexpr double kDeg = M_PI / 180.0;
 // m: the goal for navdata-only flight against ground truth, reported per waypoint. It is not asserted: the
@@ -200,27 +204,6 @@ class Topics {
 ros::NodeHandle* g_nh = nullptr;
 Topics* g_topics = nullptr;
 Sample g_origin{0, 0, 0, 0, 0};  // the drone's true start pose: map in the simulator's world frame
-
-// Sim-time bounded wait (a wall-time bound too, should the clock stop).
-bool waitFor(const std::function<bool()>& pred, double sim_seconds, double wall_seconds = 120.0) {
-  const ros::WallTime wall_end = ros::WallTime::now() + ros::WallDuration(wall_seconds);
-  ros::Time sim_end;
-  while (ros::ok() && ros::WallTime::now() < wall_end) {
-    if (pred()) return true;
-    const ros::Time now = ros::Time::now();
-    if (!now.isZero()) {
-      if (sim_end.isZero()) sim_end = now + ros::Duration(sim_seconds);
-      if (now > sim_end) break;
-    }
-    ros::WallDuration(0.005).sleep();
-  }
-  return pred();
-}
-
-void sleepSim(double seconds) {
-  const double end = ros::Time::now().toSec() + seconds;
-  waitFor([&] { return ros::Time::now().toSec() >= end; }, seconds + 1.0);
-}
 
 // The ground truth at t in map.
 bool truthInMap(double t, Sample& out) {

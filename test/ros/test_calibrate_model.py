@@ -16,7 +16,6 @@ import time
 import unittest
 
 import genpy
-import genpy.dynamic
 import rosbag
 import rospy
 import rostest
@@ -28,52 +27,13 @@ from std_msgs.msg import String
 
 from ardrone_nav.msg import Navdata
 
+from autonomy_navdata import autonomy_navdata_class
+
 TRUTH = {'c1': 0.5, 'c2': 18.0, 'c3': 6.0, 'c4': 11.0, 'c5': 12.0, 'c6': 90.0, 'c7': 3.0, 'c8': 0.6}
 DELAY = 0.03
 T0 = 1000.0
 DEG = math.pi / 180.0
 
-# ardrone_autonomy/msg/Navdata.msg (the first block of ardrone_nav/Navdata), with its Header dependency.
-AUTONOMY_NAVDATA = """Header header
-float32 batteryPercent
-uint32 state
-int32 magX
-int32 magY
-int32 magZ
-int32 pressure
-int32 temp
-float32 wind_speed
-float32 wind_angle
-float32 wind_comp_angle
-float32 rotX
-float32 rotY
-float32 rotZ
-int32 altd
-float32 vx
-float32 vy
-float32 vz
-float32 ax
-float32 ay
-float32 az
-uint8 motor1
-uint8 motor2
-uint8 motor3
-uint8 motor4
-uint32 tags_count
-uint32[] tags_type
-uint32[] tags_xc
-uint32[] tags_yc
-uint32[] tags_width
-uint32[] tags_height
-float32[] tags_orientation
-float32[] tags_distance
-float32 tm
-================================================================================
-MSG: std_msgs/Header
-uint32 seq
-time stamp
-string frame_id
-"""
 
 
 def tool():
@@ -260,7 +220,7 @@ class CalibrateModel(unittest.TestCase):
 
     def test_reads_ardrone_autonomy_navdata(self):
         bag = self.path('autonomy.bag')
-        cls = genpy.dynamic.generate_dynamic('ardrone_autonomy/Navdata', AUTONOMY_NAVDATA)['ardrone_autonomy/Navdata']
+        cls = autonomy_navdata_class()
         write_bag(bag, 40.0, cls=cls)
         out = self.path('autonomy.yaml')
         result = self.run_tool(bag, '--yaml', out)

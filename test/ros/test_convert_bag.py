@@ -11,7 +11,6 @@ import tempfile
 import unittest
 
 import genpy
-import genpy.dynamic
 import rosbag
 import rospkg
 import rostest
@@ -19,53 +18,14 @@ from std_msgs.msg import String
 
 from ardrone_nav.msg import Navdata
 
-# ardrone_autonomy/msg/Navdata.msg (AutonomyLab/ardrone_autonomy), with its Header dependency.
-AUTONOMY_NAVDATA = """Header header
-float32 batteryPercent
-uint32 state
-int32 magX
-int32 magY
-int32 magZ
-int32 pressure
-int32 temp
-float32 wind_speed
-float32 wind_angle
-float32 wind_comp_angle
-float32 rotX
-float32 rotY
-float32 rotZ
-int32 altd
-float32 vx
-float32 vy
-float32 vz
-float32 ax
-float32 ay
-float32 az
-uint8 motor1
-uint8 motor2
-uint8 motor3
-uint8 motor4
-uint32 tags_count
-uint32[] tags_type
-uint32[] tags_xc
-uint32[] tags_yc
-uint32[] tags_width
-uint32[] tags_height
-float32[] tags_orientation
-float32[] tags_distance
-float32 tm
-================================================================================
-MSG: std_msgs/Header
-uint32 seq
-time stamp
-string frame_id
-"""
+from autonomy_navdata import autonomy_navdata_class
+
 
 TOOL = os.path.join(rospkg.RosPack().get_path('ardrone_nav'), 'scripts', 'convert_ardrone_autonomy_bag')
 
 
 def autonomy_class():
-    return genpy.dynamic.generate_dynamic('ardrone_autonomy/Navdata', AUTONOMY_NAVDATA)['ardrone_autonomy/Navdata']
+    return autonomy_navdata_class()
 
 
 class ConvertBag(unittest.TestCase):
