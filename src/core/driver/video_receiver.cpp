@@ -85,8 +85,10 @@ void VideoReceiver::handleFrame(const PaveFrame& frame, double arrival) {
   if (mapping.valid && has_timestamp) {
     const double stamp = mapping.map(mapping.unwrapNear(pave_time)) - options_.timestamp_offset;
     const double latency = arrival - stamp;
-    // A few ms "after arrival" is the mapping's own uncertainty; more, or seconds before, means another clock.
-    if (latency > -0.005 && latency <= options_.max_latency) {
+    // Slightly "after arrival" is the mapping's own error, clamped below; far after, or seconds before, means
+    // another clock. Falling back to the PaVE clock for one frame would move its stamp by the difference between
+    // the assumed and the real video latency (25 ms in the simulator), so the tolerance is tens of ms, not a few.
+    if (latency >= -options_.max_stamp_after_arrival && latency <= options_.max_latency) {
       info.stamp = std::min(stamp, arrival);
       info.stamp_source = VideoStampSource::DroneClock;
       drone_clock = true;

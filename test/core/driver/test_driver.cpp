@@ -278,6 +278,32 @@ TEST(Driver, DecodesVideoAndStampsFramesAtCapture) {
   EXPECT_LE(st.video.stamps_video_clock, 3u);
 }
 
+TEST(Driver, ClampsADroneClockStampSlightlyAfterArrivalInsteadOfSwitchingClocks) {
+  // Navdata slower than video (20 ms against 5 ms): the navdata mapping puts every frame 15 ms after its arrival.
+  // That is the mapping's error, not another clock: the frames stay on the drone clock, stamped at their arrival,
+  // instead of being re-stamped through the PaVE clock less an assumed 60 ms (45 ms off).
+  FakeDroneOptions fo;
+  fo.video = true;
+  fo.navdata_delay = 0.020;
+  fo.video_delay = 0.005;
+  DriverOptions o;
+  MemoryRig rig(fo, o);
+  ASSERT_TRUE(waitFor([&] { return frameCount(rig.collected) >= 45; }, 6.0));
+  const DriverStatus st = rig.driver->status();
+  EXPECT_GE(st.video.stamps_drone_clock, 40u);
+  EXPECT_LE(st.video.stamps_video_clock, 6u);  // the first frames, before the navdata mapping has settled
+  std::lock_guard<std::mutex> lock(rig.collected.mutex);
+  int checked = 0;
+  for (const auto& f : rig.collected.frames) {
+    if (f.stamp_source != VideoStampSource::DroneClock) continue;
+    EXPECT_DOUBLE_EQ(f.stamp, f.arrival);
+    const double capture = rig.drone->startTime() + f.pave_timestamp_ms * 1e-3 - fo.clock_offset;
+    EXPECT_NEAR(f.stamp - capture, 0.005, 0.004);
+    ++checked;
+  }
+  EXPECT_GT(checked, 30);
+}
+
 TEST(Driver, StampsFramesThroughTheirOwnClockWhenPaveIsAnotherClock) {
   // A drone (or simulator) whose PaVE timestamps run 20 s behind its navdata clock: the navdata mapping would
   // put the frames 20 s in the past, so the PaVE clock gets its own mapping, less the video latency.

@@ -5,8 +5,8 @@
  * Stamps: the PaVE timestamp is the drone's clock in ms, so a frame is stamped like navdata, through the navdata
  * clock mapping (clock_sync.h), minus `timestamp_offset` (the time from exposure to the drone's timestamp, 0 by
  * default): StampSource::DroneClock. That needs the PaVE clock to be the navdata clock; when the mapped time is
- * implausible (after the frame's arrival, or more than max_latency before it: a firmware, or a simulator, whose
- * PaVE clock is another clock), the frame is stamped through a mapping of the PaVE clock of its own (the same
+ * implausible (more than max_stamp_after_arrival after the frame's arrival, or more than max_latency before it: a
+ * firmware, or a simulator, whose PaVE clock is another clock), the frame is stamped through a mapping of the PaVE clock of its own (the same
  * lower-envelope filter over (PaVE timestamp, arrival)), which removes the arrival jitter but folds the smallest
  * capture-to-arrival delay into its offset, so `video_latency` (an estimate of that delay) is subtracted:
  * StampSource::VideoClock. A frame without a timestamp is stamped at arrival - video_latency: StampSource::Arrival.
@@ -58,6 +58,10 @@ struct VideoReceiverOptions {
   /// assumption there too); a drone calibrated against a known clock gives the real figure.
   double video_latency = 0.06;
   double max_latency = 2.0;       ///< s; a drone-clock stamp further before the arrival is not trusted
+  /// s; a drone-clock stamp up to this much after the arrival is the navdata mapping's own error (its lower
+  /// envelope still settling, or arrivals read on a coarse /clock) and is clamped to the arrival; further after, the
+  /// PaVE clock is another clock. Another clock is seconds off; a settling mapping, tens of milliseconds.
+  double max_stamp_after_arrival = 0.025;
   std::size_t latency_window = 31;  ///< frames in the measured-latency median
   ClockSyncOptions video_clock;     ///< the PaVE clock's own mapping
   PaveReaderConfig pave;
