@@ -59,6 +59,7 @@ uint64 visual_fused
 uint64 visual_invalid
 uint64 visual_too_old
 uint64 visual_not_tracking      # arrived while the tracker was LOST or INITIALIZING
+uint64 visual_not_initialized   # arrived before any navdata
 uint64 visual_gated             # Mahalanobis (chi-square) gate
 uint64 visual_attitude_rejected # roll/pitch inconsistent with the filter's
 uint64 visual_warming_up
@@ -70,5 +71,6 @@ uint64 replays                  # late inputs that re-processed the buffer
 uint64 replayed_events
 uint64 scale_pairs_added
 uint64 scale_pairs_rejected
+uint64 scale_rejected           # scale estimates not finite or not positive: not applied
 uint64 numerical_recoveries
 uint64 predictions_clamped

@@ -32,7 +32,8 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
 
   // The model: c4, c6, c8 from the drone's configured limits unless given.
   const double euler_angle_max = p.number("euler_angle_max", 0.2094, 0.0, 0.52);
-  const double control_vz_max = p.number("control_vz_max", 0.7, 0.2, 2.0);
+  // mm/s, as the driver's (and ardrone_autonomy's) parameter of the same name, so one value serves both.
+  const double control_vz_max = p.number("control_vz_max", 700.0, 200.0, 2000.0) / 1000.0;
   const double control_yaw = p.number("control_yaw", 1.745, 0.7, 6.11);
   est::ModelConstants m = est::ModelConstants::fromLimits(euler_angle_max, control_vz_max, control_yaw);
   m.c1 = p.number("c1", m.c1, 0.01, 50.0);
@@ -369,6 +370,7 @@ void toFilterState(const est::StateEstimator& estimator, const std::string& map_
   out.visual_invalid = c.visual_invalid;
   out.visual_too_old = c.visual_too_old;
   out.visual_not_tracking = c.visual_not_tracking;
+  out.visual_not_initialized = c.visual_not_initialized;
   out.visual_gated = c.visual_gated;
   out.visual_attitude_rejected = c.visual_attitude_rejected;
   out.visual_warming_up = c.visual_warming_up;
@@ -380,6 +382,7 @@ void toFilterState(const est::StateEstimator& estimator, const std::string& map_
   out.replayed_events = c.replayed_events;
   out.scale_pairs_added = c.scale_pairs_added;
   out.scale_pairs_rejected = c.scale_pairs_rejected;
+  out.scale_rejected = c.scale_rejected;
   out.numerical_recoveries = c.numerical_recoveries;
   out.predictions_clamped = c.predictions_clamped;
 }
