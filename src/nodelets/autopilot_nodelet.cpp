@@ -8,6 +8,7 @@
 
 #include <boost/make_shared.hpp>
 
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
 #include <nav_msgs/Odometry.h>
 #include <nodelet/nodelet.h>
@@ -141,6 +142,12 @@ class AutopilotNodelet : public nodelet::Nodelet {
     });
 
     control_timer_ = nh.createTimer(ros::Duration(1.0 / params_.rate), [this](const ros::TimerEvent&) { tick(); });
+    // diagnostics (~diagnostic_period, 1 s), named after this nodelet; the status timer's thread alone uses them.
+    updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    updater_->setHardwareID("none");
+    updater_->add("Autopilot", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+      diagnoseAutopilot(last_status_, stat);
+    });
     status_timer_ = nh.createTimer(ros::Duration(1.0 / params_.status_rate),
                                    [this](const ros::TimerEvent&) { publishStatus(); });
     NODELET_INFO("autopilot ready (stopped): %.0f Hz, state timeout %.0f ms, geofence %s",
@@ -203,13 +210,19 @@ class AutopilotNodelet : public nodelet::Nodelet {
       s = autopilot_->status(ros::Time::now().toSec());
     }
     const ros::Time stamp = ros::Time::now();
-    if (status_pub_.getNumSubscribers() > 0) {
-      auto m = boost::make_shared<AutopilotStatus>();
-      m->header.stamp = stamp;
-      m->header.frame_id = params_.map_frame;
-      toMessage(s, m.get());
-      status_pub_.publish(m);
+    auto m = boost::make_shared<AutopilotStatus>();
+    m->header.stamp = stamp;
+    m->header.frame_id = params_.map_frame;
+    toMessage(s, m.get());
+    // A fallback that starts or ends is announced at once, not at the next diagnostics period.
+    const bool fallbacks_changed = m->fallbacks != last_status_.fallbacks;
+    last_status_ = *m;
+    if (fallbacks_changed) {
+      updater_->force_update();
+    } else {
+      updater_->update();
     }
+    if (status_pub_.getNumSubscribers() > 0) status_pub_.publish(m);
     if (target_pub_.getNumSubscribers() > 0) {
       for (const auto& marker : targetMarkers(s, params_.map_frame, stamp)) target_pub_.publish(marker);
     }
@@ -225,6 +238,8 @@ class AutopilotNodelet : public nodelet::Nodelet {
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<AutopilotConfig>> reconfigure_;
   ros::Timer control_timer_, status_timer_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  AutopilotStatus last_status_;  // the latest autopilot/status, for the diagnostics (status timer only)
 };
 
 }  // namespace ardrone_nav

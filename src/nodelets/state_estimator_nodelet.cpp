@@ -15,6 +15,7 @@
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
 #include <nodelet/nodelet.h>
+#include <diagnostic_updater/diagnostic_updater.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
@@ -163,6 +164,13 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
     path_every_ = std::max(1, static_cast<int>(std::lround(params_.publish_rate / params_.path_rate)));
     path_.header.frame_id = params_.map_frame;
     odometry_path_.header.frame_id = params_.map_frame;
+    // diagnostics (~diagnostic_period, 1 s), named after this nodelet, not the manager; only the timer's thread
+    // touches the updater and the state it reads.
+    updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    updater_->setHardwareID("none");
+    updater_->add("State", [this](diagnostic_updater::DiagnosticStatusWrapper& stat) {
+      diagnoseEstimator(last_state_.get(), stat);
+    });
     timer_ = nh.createTimer(ros::Duration(1.0 / params_.publish_rate), [this](const ros::TimerEvent&) { publish(); });
     NODELET_INFO("StateEstimator: c1..c8 = %.3g %.3g %.3g %.3g %.3g %.3g %.3g %.3g, delays navdata %.0f ms, video "
                  "%.0f ms, control %.0f ms%s", params_.core.model.c1, params_.core.model.c2, params_.core.model.c3,
@@ -185,13 +193,17 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
     {
       Lock lock(mutex_);
       const est::EstimateSnapshot estimate = estimator_->estimate();
-      if (!estimate.valid) return;
+      if (!estimate.valid) {
+        updater_->update();  // "no estimate yet"
+        return;
+      }
       // Without navdata the prediction would be flown blind on the commands alone: stop it, so that the
       // autopilot's stale-state timeout hands the drone to the firmware's hover (docs/estimator.md).
       const bool navdata_stale = !last_navdata_arrival_.isZero() && now >= last_navdata_arrival_ &&
                                  (now - last_navdata_arrival_).toSec() > params_.navdata_timeout;
       if (navdata_stale != navdata_stale_) {
         navdata_stale_ = navdata_stale;
+        diagnostics_due_ = true;
         if (navdata_stale) {
           NODELET_WARN("StateEstimator: no navdata for %.0f ms: estimator/predicted stops until navdata returns",
                        1e3 * params_.navdata_timeout);
@@ -244,7 +256,16 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
       }
     }
     if (predicted) predicted_pub_.publish(predicted);
-    if (state) state_pub_.publish(state);
+    if (state) {
+      state_pub_.publish(state);
+      last_state_ = state;
+    }
+    if (state && diagnostics_due_) {
+      updater_->force_update();  // a change of the stale flag is announced with the state that shows it
+      diagnostics_due_ = false;
+    } else {
+      updater_->update();
+    }
     if (odometry) odometry_pub_.publish(odometry);
     if (!transforms.empty()) tf_->sendTransform(transforms);
     if (paths) {
@@ -306,6 +327,9 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
   ros::Subscriber navdata_sub_, cmd_sub_, pose_sub_, tracker_sub_, link_sub_;
   ros::ServiceServer reset_srv_, fixpoint_srv_;
   ros::Timer timer_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  boost::shared_ptr<const FilterState> last_state_;  // the latest estimator/state, for the diagnostics
+  bool diagnostics_due_ = false;  // the stale flag changed: publish the diagnostics with the next state
   std::uint64_t tick_ = 0;  // only the timer's thread touches it
   int state_every_ = 1, path_every_ = 1;
   nav_msgs::Path path_, odometry_path_;

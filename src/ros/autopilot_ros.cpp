@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include <ros/service.h>
 #include <std_srvs/Trigger.h>
@@ -309,6 +310,31 @@ void ServiceWorker::run() {
                                       std::chrono::duration<double>(check_period_));
     }
   }
+}
+
+void diagnoseAutopilot(const AutopilotStatus& status, diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  using diagnostic_msgs::DiagnosticStatus;
+  if (!status.fallbacks.empty()) {
+    std::string all;
+    for (const std::string& f : status.fallbacks) all += (all.empty() ? "" : "; ") + f;
+    stat.summary(DiagnosticStatus::WARN, all);
+  } else if (!status.current_command.empty()) {
+    stat.summary(DiagnosticStatus::OK, status.mode + ": " + status.current_command);
+  } else {
+    stat.summary(DiagnosticStatus::OK, status.mode + (status.holding ? ", holding" : ""));
+  }
+  stat.add("mode", status.mode);
+  stat.add("current command", status.current_command);
+  stat.add("queued commands", status.queue_length);
+  if (status.has_target) {
+    stat.add("distance to target (m)", status.distance_to_target);
+    stat.add("yaw error (deg)", status.yaw_error / kDeg);
+  }
+  stat.add("state age (ms)", status.state_age >= 0.0 ? 1e3 * status.state_age : -1.0);
+  stat.add("flight state", status.flight_state);
+  stat.add("tracker state", status.tracker_state);
+  stat.add("battery (%)", status.battery_percent);
+  for (std::size_t i = 0; i < status.fallbacks.size(); ++i) stat.add("fallback " + std::to_string(i + 1), status.fallbacks[i]);
 }
 
 }  // namespace ardrone_nav

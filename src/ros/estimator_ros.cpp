@@ -1,6 +1,9 @@
 #include "ardrone_nav/ros/estimator_ros.h"
 
 #include <cmath>
+#include <cstdint>
+#include <string>
+#include <utility>
 
 #include "ardrone_nav/core/protocol/units.h"
 #include "ardrone_nav/ros/parameters.h"
@@ -385,6 +388,46 @@ void toFilterState(const est::StateEstimator& estimator, const std::string& map_
   out.scale_rejected = c.scale_rejected;
   out.numerical_recoveries = c.numerical_recoveries;
   out.predictions_clamped = c.predictions_clamped;
+}
+
+void diagnoseEstimator(const FilterState* state, diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  using diagnostic_msgs::DiagnosticStatus;
+  if (!state) {
+    stat.summary(DiagnosticStatus::WARN, "no estimate yet: waiting for navdata (ardrone/navdata)");
+    return;
+  }
+  const FilterState& s = *state;
+  if (s.navdata_stale) {
+    stat.summary(DiagnosticStatus::WARN, "navdata stale: estimator/predicted stopped, the autopilot hovers");
+  } else if (s.vision_active) {
+    stat.summary(DiagnosticStatus::OK, "fusing navdata and visual poses");
+  } else {
+    stat.summary(DiagnosticStatus::OK, "navdata only: the horizontal position drifts with the bottom camera");
+  }
+  stat.add("position (m)", std::to_string(s.x) + " " + std::to_string(s.y) + " " + std::to_string(s.z));
+  stat.add("tracker state", static_cast<int>(s.tracker_state));
+  stat.add("vision active", s.vision_active);
+  stat.add("scale valid", s.scale_valid);
+  if (s.scale_valid) {
+    stat.add("scale (m per SLAM unit)", s.scale);
+    stat.add("scale sigma", s.scale_sigma);
+  }
+  stat.add("navdata delay (ms)", 1e3 * s.navdata_delay);
+  stat.add("video delay (ms)", 1e3 * s.video_delay);
+  stat.add("control delay (ms)", 1e3 * s.control_delay);
+  stat.add("round trip (ms)", s.round_trip >= 0.0 ? 1e3 * s.round_trip : -1.0);
+  stat.add("navdata fused", s.navdata_fused);
+  stat.add("visual poses fused", s.visual_fused);
+  stat.add("buffered events", s.buffered_events);
+  // The rejection counters, by the FilterState field names (docs/estimator.md explains each).
+  const std::pair<const char*, std::uint64_t> rejected[] = {
+      {"navdata_invalid", s.navdata_invalid},   {"navdata_too_old", s.navdata_too_old},
+      {"time_jumps", s.time_jumps},             {"clock_resets", s.clock_resets},
+      {"commands_invalid", s.commands_invalid}, {"commands_too_old", s.commands_too_old},
+      {"visual_invalid", s.visual_invalid},     {"visual_too_old", s.visual_too_old},
+      {"visual_gated", s.visual_gated},         {"visual_attitude_rejected", s.visual_attitude_rejected},
+      {"scale_rejected", s.scale_rejected},     {"numerical_recoveries", s.numerical_recoveries}};
+  for (const auto& r : rejected) stat.add(r.first, r.second);
 }
 
 }  // namespace ardrone_nav

@@ -25,6 +25,7 @@
 #include <tuple>
 #include <vector>
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
@@ -88,6 +89,14 @@ struct Event {
   std::string text;  // "info: executing ..."
 };
 
+// One status of /diagnostics, at its arrival (sim time).
+struct Diagnostic {
+  double t;
+  std::string name;  // "<nodelet>: <task>", e.g. "/autopilot: Autopilot"
+  int level;
+  std::string message;
+};
+
 class Topics {
  public:
   explicit Topics(ros::NodeHandle& nh) {
@@ -123,6 +132,10 @@ class Topics {
       for (std::size_t i = overlap; i < now.size(); ++i) events_.push_back({t, now[i]});
       last_events_ = now;
       status_ = m;
+    }));
+    subs_.push_back(nh.subscribe<diagnostic_msgs::DiagnosticArray>("/diagnostics", 100, [this](const auto& m) {
+      std::lock_guard<std::mutex> l(mutex_);
+      for (const auto& st : m->status) diagnostics_.push_back({ros::Time::now().toSec(), st.name, st.level, st.message});
     }));
     subs_.push_back(nh.subscribe<SimStatus>("sim/status", 100, [this](const auto& m) {
       std::lock_guard<std::mutex> l(mutex_);
@@ -191,6 +204,7 @@ class Topics {
   double predicted_arrival_ = -1.0;
   std::vector<std::string> last_events_;
   std::vector<Event> events_;
+  std::vector<Diagnostic> diagnostics_;
   AutopilotStatus::ConstPtr status_;
   SimStatus::ConstPtr sim_;
   int sim_reports_ = 0, sim_behind_ = 0;
@@ -243,6 +257,19 @@ std::vector<Event> eventsSince(double t0) {
       if (e.t >= t0) out.push_back(e);
     }
     return out;
+  });
+}
+
+// The first /diagnostics status since t0 whose name ends with `task` at `level` and whose message contains `text`.
+bool diagnosticSince(double t0, const std::string& task, int level, const std::string& text, Diagnostic* found) {
+  return g_topics->with([&](Topics& t) {
+    for (const Diagnostic& d : t.diagnostics_) {
+      if (d.t < t0 || d.level != level || d.message.find(text) == std::string::npos) continue;
+      if (d.name.size() < task.size() || d.name.compare(d.name.size() - task.size(), task.size(), task) != 0) continue;
+      if (found) *found = d;
+      return true;
+    }
+    return false;
   });
 }
 
@@ -463,6 +490,16 @@ TEST(MissionSim, StaleStateFallsBackToFirmwareHover) {
   const double t_stale = status()->header.stamp.toSec();
   ASSERT_TRUE(waitFor([] { return simStatus() && simStatus()->pcmd_flag == 0; }, 2.0))
       << "the drone never received PCMD flag 0 (firmware hover)";
+  // /diagnostics says so when it happens (the updater is forced on a change of the fallbacks), not a period later.
+  Diagnostic warn;
+  EXPECT_TRUE(waitFor([&] {
+    return diagnosticSince(t_unload, ": Autopilot", diagnostic_msgs::DiagnosticStatus::WARN, "stale_state", &warn);
+  }, 1.0)) << "no WARN naming stale_state from the autopilot on /diagnostics";
+  if (!warn.name.empty()) {
+    std::printf("mission_sim: /diagnostics %s WARN \"%s\" %.0f ms after the autopilot's status\n", warn.name.c_str(),
+                warn.message.c_str(), 1e3 * (warn.t - t_stale));
+    EXPECT_LT(warn.t - t_stale, 0.3);
+  }
   std::printf("mission_sim: estimator unloaded at %.2f s (last predicted state at %.2f s): stale_state in "
               "autopilot/status by %.2f s, sim/status last PCMD flag %d (%.2f %.2f %.2f %.2f)\n",
               t_unload, last_state, t_stale, simStatus()->pcmd_flag, simStatus()->pcmd_roll, simStatus()->pcmd_pitch,
@@ -489,6 +526,11 @@ TEST(MissionSim, StaleStateFallsBackToFirmwareHover) {
     return st && st->fallbacks.empty() && st->state_age >= 0 && st->state_age < 0.1;
   }, 5.0)) << "control did not resume after the estimator came back";
   EXPECT_TRUE(waitFor([] { return simStatus()->pcmd_flag == 1; }, 2.0));
+  const double t_resumed = ros::Time::now().toSec();
+  EXPECT_TRUE(waitFor([&] {
+    return diagnosticSince(t_resumed - 0.5, ": Autopilot", diagnostic_msgs::DiagnosticStatus::OK, "", nullptr) &&
+           diagnosticSince(t_resumed - 0.5, ": State", diagnostic_msgs::DiagnosticStatus::OK, "navdata only", nullptr);
+  }, 3.0)) << "the autopilot's and the reloaded estimator's diagnostics did not return to OK";
   bool fresh_event = false;
   for (const Event& e : eventsSince(t_unload)) fresh_event = fresh_event || e.text.find("state_fresh") != std::string::npos;
   EXPECT_TRUE(fresh_event);
@@ -526,6 +568,9 @@ TEST(MissionSim, NavdataOutageFallsBackToFirmwareHover) {
   std::printf("mission_sim: navdata outage from %.2f s for 0.6 s: stale_state in autopilot/status by %.2f s "
               "(%.0f ms), PCMD flag 0 at the drone\n", start, t_stale, 1e3 * (t_stale - start));
   EXPECT_LT(t_stale - start, 0.25 + 0.11 + 0.15) << "~navdata_timeout + the autopilot's timeout + its status period";
+  EXPECT_TRUE(waitFor([&] {
+    return diagnosticSince(start, ": State", diagnostic_msgs::DiagnosticStatus::WARN, "navdata stale", nullptr);
+  }, 1.0)) << "no WARN 'navdata stale' from the estimator on /diagnostics during the outage";
 
   // Navdata returns: control resumes by itself and holds.
   EXPECT_TRUE(waitFor([] {

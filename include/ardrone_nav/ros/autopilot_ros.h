@@ -16,6 +16,7 @@
 
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
+#include <diagnostic_updater/DiagnosticStatusWrapper.h>
 #include <ros/node_handle.h>
 #include <visualization_msgs/Marker.h>
 
@@ -60,6 +61,10 @@ AutopilotConfig configFromGains(const core::ControllerGains& gains);
 geometry_msgs::Twist toTwist(const core::ControlCommand& command);
 
 void toMessage(const core::AutopilotStatus& status, AutopilotStatus* message);
+
+/// The diagnostics status from an autopilot/status message: WARN, naming them, while fallbacks are in force
+/// (stale state, link lost, ...), OK otherwise, with the mode, the command, the target distance and the inputs.
+void diagnoseAutopilot(const AutopilotStatus& status, diagnostic_updater::DiagnosticStatusWrapper& stat);
 
 /// The target as an arrow (id 0) and the initial reach distance as a sphere (id 1) in map_frame; DELETEALL-style
 /// deletions (action DELETE) when there is no target.

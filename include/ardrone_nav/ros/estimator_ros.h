@@ -14,6 +14,7 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
+#include <diagnostic_updater/DiagnosticStatusWrapper.h>
 #include <ros/node_handle.h>
 
 #include "ardrone_nav/FilterState.h"
@@ -53,7 +54,7 @@ class EstimatorParameterError : public std::runtime_error {
  * @brief Reads and validates every private parameter.
  *
  * c4, c6 and c8 default to the drone's configured limits ~euler_angle_max (rad), ~control_yaw (rad/s) and
- * ~control_vz_max (m/s), the driver's parameter names and units (method.md §6); set them to override.
+ * ~control_vz_max (mm/s), the driver's parameter names and units (method.md §6); set them to override.
  * @throws EstimatorParameterError naming every bad parameter, its value and what is allowed
  */
 EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh);
@@ -80,5 +81,14 @@ void toOdometry(const core::estimation::EstimateSnapshot& estimate, const std::s
 geometry_msgs::PoseStamped toPose(const core::estimation::EstimateSnapshot& estimate, const std::string& map_frame);
 /// The filter's state, scale, delays and counters.
 void toFilterState(const core::estimation::StateEstimator& estimator, const std::string& map_frame, FilterState& out);
+
+/**
+ * @brief The diagnostics status of the estimator from its latest FilterState (null: none yet).
+ *
+ * WARN while there is no estimate yet or navdata is stale (estimator/predicted stopped, the autopilot hovers),
+ * OK otherwise, with the source of the position (navdata only, or vision), the scale, the delays, and the input
+ * that was rejected, each counter by name.
+ */
+void diagnoseEstimator(const FilterState* state, diagnostic_updater::DiagnosticStatusWrapper& stat);
 
 }  // namespace ardrone_nav
