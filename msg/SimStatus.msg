@@ -23,6 +23,7 @@ uint64 at_malformed
 uint64 at_unknown_commands
 uint64 at_stale_sequence
 uint64 at_not_owner
+uint64 pcmd_hover                   # AT*PCMD with flag 0 received (the firmware's hover): counts a hover too short for this 2 Hz status
 uint64 config_unknown_keys
 uint64 config_bad_values
 uint64 navdata_triggers

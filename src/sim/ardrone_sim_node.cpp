@@ -297,6 +297,7 @@ int main(int argc, char** argv) {
       st.at_unknown_commands = fc.at_unknown_commands;
       st.at_stale_sequence = fc.at_stale_sequence;
       st.at_not_owner = fc.at_not_owner;
+      st.pcmd_hover = fc.pcmd_hover;
       st.config_unknown_keys = fc.config_unknown_keys;
       st.config_bad_values = fc.config_bad_values;
       st.navdata_triggers = fc.navdata_triggers;

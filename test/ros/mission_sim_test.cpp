@@ -549,6 +549,9 @@ TEST(MissionSim, NavdataOutageFallsBackToFirmwareHover) {
   // ~navdata_timeout and the autopilot's stale-state timeout sends firmware hover, instead of flying the blind
   // prediction.
   const double start = ros::Time::now().toSec() + 0.5;
+  // The hover lasts the outage less the two timeouts (~0.25 s), shorter than sim/status's 2 Hz period: it is
+  // counted (the firmware's PCMD flag-0 counter), not sampled.
+  const std::uint64_t hover_before = simStatus()->pcmd_hover;
   char outage[64];
   std::snprintf(outage, sizeof outage, "%.3f:0.6:navdata", start);
   dynamic_reconfigure::Reconfigure srv;
@@ -563,11 +566,15 @@ TEST(MissionSim, NavdataOutageFallsBackToFirmwareHover) {
     return st && has(st->fallbacks, "stale_state");
   }, 3.0)) << "no stale_state fallback during a 0.6 s navdata outage";
   const double t_stale = status()->header.stamp.toSec();
-  ASSERT_TRUE(waitFor([] { return simStatus() && simStatus()->pcmd_flag == 0; }, 1.0))
-      << "the drone never received PCMD flag 0 (firmware hover) during the navdata outage";
+  ASSERT_TRUE(waitFor([&] { return simStatus()->header.stamp.toSec() > start + 0.6; }, 3.0));
+  const std::uint64_t hovers = simStatus()->pcmd_hover - hover_before;
+  EXPECT_GT(hovers, 5u) << "the drone received no PCMD flag 0 (firmware hover) during the navdata outage";
   std::printf("mission_sim: navdata outage from %.2f s for 0.6 s: stale_state in autopilot/status by %.2f s "
-              "(%.0f ms), PCMD flag 0 at the drone\n", start, t_stale, 1e3 * (t_stale - start));
-  EXPECT_LT(t_stale - start, 0.25 + 0.11 + 0.15) << "~navdata_timeout + the autopilot's timeout + its status period";
+              "(%.0f ms), %lu PCMD flag 0 at the drone\n", start, t_stale, 1e3 * (t_stale - start),
+              static_cast<unsigned long>(hovers));
+  // ~navdata_timeout + the autopilot's timeout + its 10 Hz status period + 0.1 s for the navdata latency and the
+  // timers' ticks (385-465 ms measured).
+  EXPECT_LT(t_stale - start, 0.25 + 0.11 + 0.1 + 0.1) << "~navdata_timeout + the autopilot's timeout + its status period";
   EXPECT_TRUE(waitFor([&] {
     return diagnosticSince(start, ": State", diagnostic_msgs::DiagnosticStatus::WARN, "navdata stale", nullptr);
   }, 1.0)) << "no WARN 'navdata stale' from the estimator on /diagnostics during the outage";

@@ -183,6 +183,7 @@ void Firmware::handleCommand(double /*t*/, const Endpoint& from, const AtCommand
     case AtCommandType::Pcmd:
     case AtCommandType::PcmdMag:
       last_pcmd_ = cmd.pcmd;
+      if (cmd.pcmd.flag == 0) ++counters_.pcmd_hover;
       break;
     case AtCommandType::Ftrim:
       if (major_ == CtrlState::Landed) flat_trim_request_ = true;

@@ -116,10 +116,12 @@ TEST(Firmware, TakeoffHoverMoveLand) {
   EXPECT_EQ(d.mode, FlightDemand::Mode::Move);
   EXPECT_FLOAT_EQ(d.pcmd.roll, 1.0f);  // clamped
   EXPECT_FLOAT_EQ(d.pcmd.pitch, -0.5f);
+  EXPECT_EQ(fw.counters().pcmd_hover, 0u);  // a progressive PCMD is no hover
   c.enc.hover();
   c.send(fw, 0.13);
   fw.update(0.13, 1.0, 1.0, true, false);
   EXPECT_EQ(fw.demand().mode, FlightDemand::Mode::Hover);
+  EXPECT_EQ(fw.counters().pcmd_hover, 1u);
   c.enc.land();
   c.send(fw, 0.14);
   fw.update(0.14, 1.0, 1.0, true, false);

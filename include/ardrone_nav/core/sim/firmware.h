@@ -84,6 +84,7 @@ struct FirmwareCounters {
   std::uint64_t takeoffs_refused_low_battery = 0;
   std::uint64_t navdata_triggers = 0;
   std::uint64_t navdata_packets = 0;
+  std::uint64_t pcmd_hover = 0;  ///< AT*PCMD(_MAG) with flag 0: hover on the firmware's own loop
 };
 
 /// The firmware's navdata modes.
