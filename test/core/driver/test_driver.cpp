@@ -279,9 +279,9 @@ TEST(Driver, DecodesVideoAndStampsFramesAtCapture) {
 }
 
 TEST(Driver, ClampsADroneClockStampSlightlyAfterArrivalInsteadOfSwitchingClocks) {
-  // Navdata slower than video (20 ms against 5 ms): the navdata mapping puts every frame 15 ms after its arrival.
-  // That is the mapping's error, not another clock: the frames stay on the drone clock, stamped at their arrival,
-  // instead of being re-stamped through the PaVE clock less an assumed 60 ms (45 ms off).
+  // Navdata slower than video (20 ms against 5 ms): the navdata mapping puts a frame up to 15 ms after its arrival.
+  // That is the mapping's error, not another clock: the frames stay on the drone clock, clamped to their arrival,
+  // instead of being re-stamped through the PaVE clock less an assumed 60 ms (55 ms before their capture).
   FakeDroneOptions fo;
   fo.video = true;
   fo.navdata_delay = 0.020;
@@ -296,9 +296,12 @@ TEST(Driver, ClampsADroneClockStampSlightlyAfterArrivalInsteadOfSwitchingClocks)
   int checked = 0;
   for (const auto& f : rig.collected.frames) {
     if (f.stamp_source != VideoStampSource::DroneClock) continue;
-    EXPECT_DOUBLE_EQ(f.stamp, f.arrival);
+    // The earlier of the arrival (capture + 5 ms + the machine's scheduling jitter) and the mapped time (capture
+    // + 20 ms): never after the arrival, never before the capture (the PaVE clock less 60 ms would be 55 ms before).
     const double capture = rig.drone->startTime() + f.pave_timestamp_ms * 1e-3 - fo.clock_offset;
-    EXPECT_NEAR(f.stamp - capture, 0.005, 0.004);
+    EXPECT_LE(f.stamp, f.arrival);
+    EXPECT_GE(f.stamp - capture, 0.004);
+    EXPECT_LE(f.stamp - capture, 0.020 + 0.003);
     ++checked;
   }
   EXPECT_GT(checked, 30);
