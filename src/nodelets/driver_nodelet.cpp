@@ -40,7 +40,7 @@ class DriverNodelet : public nodelet::Nodelet {
     DriverParameters params;
     try {
       params = readDriverParameters(pnh);
-      outputs_ = std::make_unique<DriverOutputs>(nh, pnh, params);
+      outputs_ = std::make_unique<DriverOutputs>(nh, pnh, getName(), params);
       // Stamps and round trips are ROS time (sim time under the simulator); link timing is the core's steady clock.
       const auto stamp_clock = [] { return ros::Time::now().toSec(); };
       driver_ = std::make_unique<core::Driver>(openDriverLink(params, stamp_clock), params.core, stamp_clock);

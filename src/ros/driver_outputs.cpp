@@ -21,13 +21,6 @@ namespace ardrone_nav {
 
 namespace {
 
-// The nodelet's name (its private namespace without the leading '/'), as the other nodelets name their diagnostics:
-// "ardrone_driver: Link", not the manager's name.
-std::string nodeletName(const ros::NodeHandle& private_nh) {
-  const std::string& ns = private_nh.getNamespace();
-  return !ns.empty() && ns[0] == '/' ? ns.substr(1) : ns;
-}
-
 using diagnostic_msgs::DiagnosticStatus;
 constexpr double kDegToRad = core::kPi / 180.0;
 
@@ -61,8 +54,9 @@ geometry_msgs::TransformStamped cameraTransform(const std::string& base, const s
 
 }  // namespace
 
-DriverOutputs::DriverOutputs(ros::NodeHandle nh, ros::NodeHandle private_nh, const DriverParameters& params)
-    : params_(params), nh_(nh), image_transport_(nh), updater_(nh, private_nh, nodeletName(private_nh)) {
+DriverOutputs::DriverOutputs(ros::NodeHandle nh, ros::NodeHandle private_nh, const std::string& name,
+                             const DriverParameters& params)
+    : params_(params), nh_(nh), image_transport_(nh), updater_(nh, private_nh, name) {
   // Publisher queues hold a second of data, so that a subscriber over TCP (rosbag record, a busy tool) that
   // stalls briefly loses nothing; latency-critical subscribers choose queue 1 on their side.
   navdata_pub_ = nh.advertise<Navdata>("ardrone/navdata", 200);

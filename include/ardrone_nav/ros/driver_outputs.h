@@ -38,9 +38,10 @@ class DriverOutputs {
  public:
   /**
    * Advertises every topic relative to `nh` (the nodelet's namespace), loads the camera calibrations.
+   * @param name the nodelet's name, which names its diagnostics ("ardrone_driver: Link"), as in the other nodelets
    * @throws DriverParameterError when ~camera_info_url (or ~bottom_camera_info_url) is given but cannot be loaded
    */
-  DriverOutputs(ros::NodeHandle nh, ros::NodeHandle private_nh, const DriverParameters& params);
+  DriverOutputs(ros::NodeHandle nh, ros::NodeHandle private_nh, const std::string& name, const DriverParameters& params);
 
   /// ardrone/navdata, imu, mag, odometry, state (on change) and tf: one navdata sample (navdata thread).
   void publishNavdata(const core::NavdataSample& sample);
