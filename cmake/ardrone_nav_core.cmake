@@ -9,6 +9,8 @@
 #             supervision, dead reckoning                              -> protocol, video, net
 #   estimation  the state estimator: the 10-state EKF with delay compensation, metric scale, model calibration
 #             (uses the driver's dead reckoning for its odometry-only path)  -> driver, Eigen
+#   tracking  the visual tracker: PTAM-style keyframe SLAM (frames, initialisation, patch search, robust pose,
+#             the mapping thread with Ceres bundle adjustment, relocalisation, map files)  -> util, ViSP, Ceres, OpenCV
 #   plan      the flight language (parser, executor) and the autopilot that runs it  -> control
 #   control   position PIDs in the body frame, the autopilot's safety state machine -> util
 #   sim       the simulated AR.Drone 2.0: physics, sensors, firmware, world, renderer, link  -> protocol, video, net
@@ -20,7 +22,9 @@
 set(ARDRONE_NAV_CORE_DIR "${CMAKE_CURRENT_LIST_DIR}/..")
 
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d video)
+find_package(VISP REQUIRED COMPONENTS visp_core visp_vision visp_klt)
+find_package(Ceres REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavutil libswscale)
@@ -53,6 +57,9 @@ ardrone_nav_core_module(sim DEPENDS ardrone_nav_protocol ardrone_nav_video ardro
 ardrone_nav_core_module(driver DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net)
 ardrone_nav_core_module(estimation DEPENDS ardrone_nav_util ardrone_nav_driver Eigen3::Eigen)
 ardrone_nav_core_module(control DEPENDS ardrone_nav_util Eigen3::Eigen)
+ardrone_nav_core_module(tracking DEPENDS ardrone_nav_util Eigen3::Eigen visp_core visp_vision visp_klt Ceres::ceres
+                        opencv_core opencv_imgproc opencv_features2d opencv_calib3d opencv_video)
+target_include_directories(ardrone_nav_tracking SYSTEM PUBLIC ${VISP_INCLUDE_DIRS})
 ardrone_nav_core_module(plan DEPENDS ardrone_nav_control ardrone_nav_util)
 
 # The whole core, for tools and benchmarks.

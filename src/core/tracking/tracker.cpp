@@ -1,0 +1,649 @@
+#include "ardrone_nav/core/tracking/tracker.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace ardrone_nav {
+namespace core {
+namespace tracking {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// A camera looking along the world's x axis with level image rows: the attitude assumed without one.
+Eigen::Matrix3d levelCamera() {
+  Eigen::Matrix3d R;
+  // Columns: the camera's x (right), y (down), z (forward) in a z-up world.
+  R.col(0) = Eigen::Vector3d(0, -1, 0);
+  R.col(1) = Eigen::Vector3d(0, 0, -1);
+  R.col(2) = Eigen::Vector3d(1, 0, 0);
+  return R;
+}
+
+// A deterministic spread of points over frames: the order in which candidates are kept when there are too many.
+inline std::uint32_t mix(std::uint32_t id, std::uint64_t frame) {
+  std::uint64_t x = (std::uint64_t(id) << 32) ^ (frame * 0x9E3779B97F4A7C15ULL);
+  x ^= x >> 33;
+  x *= 0xff51afd7ed558ccdULL;
+  x ^= x >> 33;
+  return static_cast<std::uint32_t>(x);
+}
+
+}  // namespace
+
+const char* toString(TrackingState state) {
+  switch (state) {
+    case TrackingState::Initializing: return "initializing";
+    case TrackingState::Good: return "good";
+    case TrackingState::Dodgy: return "dodgy";
+    case TrackingState::Lost: return "lost";
+  }
+  return "unknown";
+}
+
+Tracker::Tracker(const Camera& camera, TrackerConfig config)
+    : camera_(camera),
+      config_([&] {
+        config.mapping.ba.readout_time = config.readout_time;
+        return config;
+      }()),
+      mapper_(camera, config_.mapping),
+      initializer_(camera, config_.init),
+      relocaliser_(camera, config_.relocaliser) {}
+
+Tracker::~Tracker() = default;
+
+TrackerCounters Tracker::counters() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return counters_;
+}
+
+void Tracker::clearTracking() {
+  have_pose_ = false;
+  velocity_.setZero();
+  have_prior_ = false;
+  lost_streak_ = 0;
+  just_relocalised_ = false;
+  last_keyframe_time_ = -1e9;
+  last_keyframe_inliers_ = 0;
+  patches_.clear();
+  statistics_.clear();
+  frames_since_statistics_ = 0;
+}
+
+void Tracker::reset() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  mapper_.reset();
+  initializer_.reset();
+  clearTracking();
+  state_ = TrackingState::Initializing;
+  map_pending_ = false;
+  start_requested_ = false;
+  last_init_reason_ = InitReason::None;
+  last_init_message_.clear();
+}
+
+void Tracker::startInit() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  mapper_.reset();
+  initializer_.reset();
+  clearTracking();
+  state_ = TrackingState::Initializing;
+  map_pending_ = false;
+  start_requested_ = true;
+}
+
+InitResult Tracker::finishInit() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!initializer_.started()) {
+    InitResult r;
+    r.reason = InitReason::NotStarted;
+    r.message = start_requested_ ? "the first keyframe is not taken yet (no frame since startInit, or a blank view)"
+                                 : "finishInit without startInit";
+    return r;
+  }
+  InitResult r = initializer_.attempt();
+  if (r.ok) {
+    mapper_.initialise(r);
+    map_pending_ = true;
+    initializer_.reset();
+  } else {
+    last_init_reason_ = r.reason;
+    last_init_message_ = r.message;
+  }
+  return r;
+}
+
+std::string Tracker::saveMap(const std::string& path) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (mapper_.snapshot()->keyframes.empty()) return "no map to save";
+  return mapper_.save(path);
+}
+
+std::string Tracker::loadMap(const std::string& path) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::string error = mapper_.load(path);
+  if (!error.empty()) return error;
+  initializer_.reset();
+  clearTracking();
+  map_pending_ = false;
+  start_requested_ = false;
+  state_ = TrackingState::Lost;
+  return "";
+}
+
+TrackResult Tracker::track(const cv::Mat& grey, double time, const TrackInput& input) {
+  const auto t0 = Clock::now();
+  const std::shared_ptr<const Frame> frame = Frame::create(grey, time, config_.frame);
+  const double frame_ms = msSince(t0);
+  std::lock_guard<std::mutex> lock(mutex_);
+  TrackResult r = trackFrame(frame, input);
+  r.timings.frame = frame_ms;
+  r.timings.total = msSince(t0);
+  r.mapping_queue = mapper_.queueSize();
+  ++counters_.frames;
+  switch (r.state) {
+    case TrackingState::Initializing: ++counters_.initializing; break;
+    case TrackingState::Good: ++counters_.good; break;
+    case TrackingState::Dodgy: ++counters_.dodgy; break;
+    case TrackingState::Lost: ++counters_.lost; break;
+  }
+  if (r.relocalised) ++counters_.relocalisations;
+  if (r.keyframe_added) ++counters_.keyframes_sent;
+  return r;
+}
+
+TrackResult Tracker::trackFrame(const std::shared_ptr<const Frame>& frame, const TrackInput& input) {
+  TrackResult result;
+  result.time = frame->time();
+  ++frame_counter_;
+  const std::shared_ptr<const MapSnapshot> map = mapper_.snapshot();
+  const bool has_map = map->keyframes.size() >= 2;
+  result.keyframes = static_cast<int>(map->keyframes.size());
+  result.map_points = static_cast<int>(map->points.size());
+
+  if (map_pending_) {
+    if (!has_map) {
+      result.state = TrackingState::Initializing;
+      result.init_message = "building the map";
+      return result;
+    }
+    // The map is there: start from its second keyframe, moving as the camera moved between the two.
+    map_pending_ = false;
+    const KeyFrameView& a = map->keyframes[0];
+    const KeyFrameView& b = map->keyframes[1];
+    last_pose_ = b.camera_from_world;
+    last_time_ = b.frame->time();
+    const double dt = b.frame->time() - a.frame->time();
+    velocity_ = dt > 1e-3 ? Vector6d(logSE3(b.camera_from_world * a.camera_from_world.inverse()) / dt)
+                          : Vector6d(Vector6d::Zero());
+    have_pose_ = true;
+    just_relocalised_ = true;  // the first frame on a new map takes the coarse stage
+    state_ = TrackingState::Good;
+  }
+  if (!has_map) {
+    if (state_ != TrackingState::Initializing) {
+      // The map went away (reset while tracking).
+      clearTracking();
+      state_ = TrackingState::Initializing;
+    }
+    const auto t0 = Clock::now();
+    initialiseStep(frame, input, result);
+    result.timings.init = msSince(t0);
+    return result;
+  }
+
+  // The pose prior.
+  Eigen::Isometry3d prior = last_pose_;
+  if (input.has_prior) {
+    prior = input.world_from_camera_prior.inverse();
+    if (have_prior_ && frame->time() - last_prior_time_ > 1e-3 && frame->time() - last_prior_time_ < 0.5) {
+      velocity_ = logSE3(prior * last_prior_.inverse()) / (frame->time() - last_prior_time_);
+    }
+    have_prior_ = true;
+    last_prior_ = prior;
+    last_prior_time_ = frame->time();
+  } else if (have_pose_) {
+    const double dt = frame->time() - last_time_;
+    if (dt > 0.0 && dt < 1.0) {
+      velocity_ *= config_.velocity_decay;
+      prior = expSE3(velocity_ * dt) * last_pose_;
+    }
+  }
+
+  bool force_coarse = just_relocalised_ || state_ == TrackingState::Dodgy;
+  if (state_ == TrackingState::Lost) {
+    const auto t0 = Clock::now();
+    const RelocalisationResult reloc = relocaliser_.relocalise(*frame, *map);
+    result.timings.relocalise = msSince(t0);
+    if (!reloc.ok) {
+      result.state = TrackingState::Lost;
+      return result;
+    }
+    prior = reloc.camera_from_world;
+    velocity_.setZero();
+    force_coarse = true;
+  }
+  const bool was_lost = state_ == TrackingState::Lost;
+  const bool ok = trackMap(*frame, *map, prior, force_coarse, result);
+  just_relocalised_ = false;
+  if (!ok) {
+    ++lost_streak_;
+    result.pose_valid = false;
+    state_ = was_lost || lost_streak_ >= config_.lost_frames ? TrackingState::Lost : TrackingState::Dodgy;
+    if (state_ == TrackingState::Lost) have_pose_ = false;
+    result.state = state_;
+    sendStatistics(false);
+    return result;
+  }
+  lost_streak_ = 0;
+  if (was_lost) {
+    result.relocalised = true;
+    just_relocalised_ = true;
+  }
+  state_ = result.state;
+  maybeAddKeyFrame(frame, *map, input, result);
+  sendStatistics(false);
+  return result;
+}
+
+void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const TrackInput& input, TrackResult& result) {
+  result.state = TrackingState::Initializing;
+  const Eigen::Matrix3d gravity = input.has_gravity ? input.gravity_from_camera : levelCamera();
+  const auto note = [&](InitReason reason, const std::string& message) {
+    last_init_reason_ = reason;
+    last_init_message_ = message;
+  };
+  const auto retry = [&](const InitResult& why) {
+    ++counters_.init_retries;
+    counters_.init_retry_reasons.push_back(why.message);
+    note(why.reason, why.message);
+    InitResult blank;
+    if (!initializer_.start(frame, gravity, &blank)) note(blank.reason, blank.message);
+  };
+
+  if (config_.init_mode == InitMode::Explicit) {
+    if (start_requested_) {
+      InitResult why;
+      if (initializer_.start(frame, gravity, &why)) {
+        start_requested_ = false;
+        note(InitReason::TooLittleMotion, "first keyframe taken; waiting for finishInit");
+      } else {
+        note(why.reason, why.message);
+      }
+    } else if (initializer_.started()) {
+      const int alive = initializer_.track(frame);
+      if (alive < config_.init.min_trails) {
+        note(InitReason::TrailsLost, "trails lost: " + std::to_string(alive) + " left");
+      }
+    } else if (last_init_reason_ == InitReason::None) {
+      note(InitReason::NotStarted, "waiting for startInit");
+    }
+    result.init_reason = last_init_reason_;
+    result.init_message = last_init_message_;
+    return;
+  }
+
+  // Automatic: the first keyframe as soon as the view has corners, the second as soon as the parallax suffices.
+  if (!initializer_.started()) {
+    InitResult why;
+    if (!initializer_.start(frame, gravity, &why)) note(why.reason, why.message);
+    else note(InitReason::TooLittleMotion, "first keyframe taken");
+    result.init_reason = last_init_reason_;
+    result.init_message = last_init_message_;
+    return;
+  }
+  const int alive = initializer_.track(frame);
+  if (alive < config_.init.min_trails) {
+    InitResult why;
+    why.reason = InitReason::TrailsLost;
+    why.message = "trails lost: " + std::to_string(alive) + " left (need " + std::to_string(config_.init.min_trails) + ")";
+    retry(why);
+  } else if (initializer_.framesSinceStart() > config_.init.max_frames) {
+    InitResult why;
+    why.reason = InitReason::TimedOut;
+    why.message = "timed out: no map " + std::to_string(initializer_.framesSinceStart()) +
+                  " frames after the first keyframe (last: " + last_init_message_ + ")";
+    retry(why);
+  } else if (initializer_.medianDisparity() >= config_.init.min_disparity_px) {
+    const InitResult a = initializer_.attempt();
+    if (a.ok) {
+      mapper_.initialise(a);
+      map_pending_ = true;
+      initializer_.reset();
+      result.map_created = true;
+      note(InitReason::None, a.message);
+    } else {
+      note(a.reason, a.message);
+    }
+  } else {
+    note(InitReason::TooLittleMotion, "too little motion: the trails moved " +
+                                          std::to_string(initializer_.medianDisparity()) + " px (median)");
+  }
+  result.init_reason = last_init_reason_;
+  result.init_message = last_init_message_;
+}
+
+void Tracker::project(const Frame& frame, const MapSnapshot& map, const Eigen::Isometry3d& T, const Vector6d& velocity,
+                      std::vector<Candidate>& out) {
+  out.clear();
+  const double max_radius = camera_.maxNormalisedRadius();
+  const Eigen::Vector3d centre = T.inverse().translation();
+  const bool rolling = config_.readout_time > 0.0 && !velocity.isZero();
+  const Eigen::Vector3d v = velocity.head<3>(), w = velocity.tail<3>();
+  const int height = frame.height();
+  for (const PointView& p : map.points) {
+    Eigen::Vector3d Xc = T * p.position;
+    if (Xc.z() < 1e-3) continue;
+    Eigen::Vector2d xn = Xc.head<2>() / Xc.z();
+    if (xn.norm() > max_radius) continue;
+    Eigen::Vector2d px = camera_.normalisedToPixel(xn);
+    if (rolling) {
+      // The row is exposed at its own time: move the point by the camera's motion over that offset.
+      const double dt = rowTime(px.y(), height, config_.readout_time);
+      Xc += dt * (v + w.cross(Xc));
+      if (Xc.z() < 1e-3) continue;
+      xn = Xc.head<2>() / Xc.z();
+      if (xn.norm() > max_radius) continue;
+      px = camera_.normalisedToPixel(xn);
+    }
+    if (!camera_.inImage(px, 6.0)) continue;
+    if ((centre - p.position).dot(p.normal) <= 0.0) continue;  // seen from behind its surface
+    const KeyFrameView& source = map.keyframes[static_cast<std::size_t>(p.source_index)];
+    Candidate c;
+    if (!patchWarp(camera_, source.camera_from_world, T, p.position, p.normal, c.warp)) continue;
+    const double det = c.warp.determinant();
+    c.level = searchLevel(det, p.source_level);
+    // The scale at the chosen level must stay within a factor of two of the source's.
+    const double level_det = det * std::pow(4.0, p.source_level - c.level);
+    if (level_det < 0.25 || level_det > 4.0) continue;
+    c.point = &p;
+    c.predicted = px;
+    out.push_back(c);
+  }
+}
+
+void Tracker::reproject(const Eigen::Isometry3d& T, const Vector6d& velocity, int height,
+                        std::vector<Candidate>& candidates) const {
+  // New predictions with a better pose; the warps and levels stay (they barely change with a small correction).
+  const bool rolling = config_.readout_time > 0.0 && !velocity.isZero();
+  const Eigen::Vector3d v = velocity.head<3>(), w = velocity.tail<3>();
+  for (Candidate& c : candidates) {
+    Eigen::Vector3d Xc = T * c.point->position;
+    if (Xc.z() < 1e-3) continue;
+    Eigen::Vector2d px = camera_.project(Xc);
+    if (rolling) {
+      Xc += rowTime(px.y(), height, config_.readout_time) * (v + w.cross(Xc));
+      if (Xc.z() < 1e-3) continue;
+      px = camera_.project(Xc);
+    }
+    c.predicted = px;
+  }
+}
+
+const WarpedPatch* Tracker::patchFor(const MapSnapshot& map, const Candidate& c) {
+  // A warped template stays good while the point's source is the same and the warp has barely changed (the
+  // pose changes little between frames): warping 8x8 bilinear samples per point per frame is the cost saved.
+  CachedPatch& cached = patches_[c.point->id];
+  const double scale = std::ldexp(1.0, c.point->source_level - c.level);
+  const bool reusable = cached.last_used != 0 && cached.patch.level == c.level &&
+                        cached.version == c.point->version &&
+                        (c.warp - cached.patch.warp).cwiseAbs().maxCoeff() * scale < 0.04;
+  if (!reusable) {
+    const KeyFrameView& source = map.keyframes[static_cast<std::size_t>(c.point->source_index)];
+    makeWarpedPatch(*source.frame, c.point->source_level, c.point->source_pixel, c.warp, c.level, cached.patch);
+    cached.version = c.point->version;
+  }
+  cached.last_used = frame_counter_;
+  return &cached.patch;
+}
+
+int Tracker::search(const Frame& frame, const MapSnapshot& map, std::vector<Candidate>& candidates, double radius,
+                    std::vector<Found>& found, bool fallback_refine) {
+  found.clear();
+  int searched = 0;
+  for (const Candidate& c : candidates) {
+    const WarpedPatch* patch = patchFor(map, c);
+    if (!patch->valid) continue;
+    ++searched;
+    PointStatistic& stat = statistics_[c.point->id];
+    stat.point = c.point->id;
+    ++stat.searched;
+    const Eigen::Vector2d predicted(zeroToLevel(c.predicted.x(), c.level), zeroToLevel(c.predicted.y(), c.level));
+    const cv::Mat& image = frame.image(c.level);
+    Eigen::Vector2d at;
+    int ssd = 0;
+    double mse = 0.0;
+    bool ok = false;
+    // Corners are searched on the coarser levels (and always in the coarse stage). At level 0 the fine stage
+    // aligns the patch directly from the prediction, which the coarse stage or a smooth motion makes good to a
+    // pixel or two: level-0 corners would cost half a frame and FAST does not fire on every point every frame.
+    if (c.level > 0 || !fallback_refine) {
+      if (searchCorners(*patch, frame.level(c.level), predicted, radius, config_.max_ssd, at, ssd)) {
+        ok = refineSubPixel(*patch, image, at, 10, mse) && mse < config_.max_refined_mse;
+      }
+    }
+    if (!ok && fallback_refine) {
+      at = predicted;
+      ok = refineSubPixel(*patch, image, at, 12, mse) && mse < config_.max_refined_mse &&
+           (at - predicted).squaredNorm() < radius * radius;
+    }
+    if (!ok) continue;
+    Found f;
+    f.point = c.point;
+    f.pixel = Eigen::Vector2d(levelToZero(at.x(), c.level), levelToZero(at.y(), c.level));
+    f.level = c.level;
+    found.push_back(f);
+  }
+  return searched;
+}
+
+PoseResult Tracker::solvePose(const std::vector<Found>& found, const Eigen::Isometry3d& T,
+                              const Vector6d& velocity, int iterations) const {
+  std::vector<PoseObservation> obs(found.size());
+  const double focal = camera_.focal();
+  const int height = camera_.height();
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    obs[i].point = found[i].point->position;
+    obs[i].measured = camera_.pixelToNormalised(found[i].pixel);
+    obs[i].sigma = double(1 << found[i].level) / focal;
+    obs[i].row_time = rowTime(found[i].pixel.y(), height, config_.readout_time);
+  }
+  PoseOptimizerConfig c = config_.pose;
+  if (iterations > 0) c.iterations = iterations;
+  return optimisePose(obs, T, config_.readout_time > 0.0 ? velocity : Vector6d(Vector6d::Zero()), c);
+}
+
+bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d T, bool force_coarse,
+                       TrackResult& result) {
+  const double focal = camera_.focal();
+  std::vector<Candidate> candidates;
+  std::vector<Found> found;
+  auto t0 = Clock::now();
+  project(frame, map, T, velocity_, candidates);
+  result.timings.project = msSince(t0);
+  if (candidates.size() < static_cast<std::size_t>(config_.min_inliers)) return false;
+
+  // The coarse stage when the motion since the last frame is large (or tracking is shaky): few points at the
+  // coarse levels with a wide radius.
+  double motion_px = 0.0;
+  if (have_pose_) {
+    const Eigen::Isometry3d delta = T * last_pose_.inverse();
+    motion_px = (logSO3(delta.linear()).norm() + delta.translation().norm() / std::max(0.1, result.mean_depth > 0 ? result.mean_depth : 1.0)) * focal;
+  }
+  if (force_coarse || !have_pose_ || motion_px > config_.coarse_motion_px) {
+    t0 = Clock::now();
+    std::vector<Candidate> coarse;
+    for (const Candidate& c : candidates)
+      if (c.level >= config_.coarse_min_level) coarse.push_back(c);
+    std::sort(coarse.begin(), coarse.end(), [&](const Candidate& a, const Candidate& b) {
+      return mix(static_cast<std::uint32_t>(a.point->id), frame_counter_) <
+             mix(static_cast<std::uint32_t>(b.point->id), frame_counter_);
+    });
+    if (static_cast<int>(coarse.size()) > config_.coarse_points) coarse.resize(static_cast<std::size_t>(config_.coarse_points));
+    if (coarse.size() >= 10) {
+      result.coarse_stage = true;
+      result.coarse_searched = search(frame, map, coarse, config_.coarse_radius, found, false);
+      result.coarse_found = static_cast<int>(found.size());
+      if (found.size() >= 8) {
+        const PoseResult coarse_pose = solvePose(found, T, velocity_);
+        if (coarse_pose.ok && coarse_pose.inliers >= 6) {
+          T = coarse_pose.camera_from_world;
+          project(frame, map, T, velocity_, candidates);
+        }
+      }
+    }
+    result.timings.coarse = msSince(t0);
+  }
+
+  // The fine stage: up to max_points, spread over the map deterministically.
+  t0 = Clock::now();
+  if (static_cast<int>(candidates.size()) > config_.max_points) {
+    std::nth_element(candidates.begin(), candidates.begin() + config_.max_points, candidates.end(),
+                     [&](const Candidate& a, const Candidate& b) {
+                       return mix(static_cast<std::uint32_t>(a.point->id), frame_counter_) <
+                              mix(static_cast<std::uint32_t>(b.point->id), frame_counter_);
+                     });
+    candidates.resize(static_cast<std::size_t>(config_.max_points));
+  }
+  const double radius = result.coarse_stage ? config_.fine_radius : config_.fine_radius_no_coarse;
+  // Two passes: a first share of the points corrects the prior, so that the rest start within a fraction of a
+  // pixel (fewer alignment iterations, fewer misses).
+  const std::size_t first_pass = std::min(candidates.size(), static_cast<std::size_t>(config_.fine_first_pass));
+  std::vector<Candidate> rest(candidates.begin() + static_cast<std::ptrdiff_t>(first_pass), candidates.end());
+  candidates.resize(first_pass);
+  result.searched = search(frame, map, candidates, radius, found, true);
+  if (!rest.empty() && found.size() >= 20) {
+    const PoseResult early = solvePose(found, T, velocity_, 4);
+    if (early.ok && early.inliers >= 15) {
+      T = early.camera_from_world;
+      reproject(T, velocity_, frame.height(), rest);
+    }
+  }
+  std::vector<Found> more;
+  result.searched += search(frame, map, rest, radius, more, true);
+  found.insert(found.end(), more.begin(), more.end());
+  result.found = static_cast<int>(found.size());
+  result.timings.search = msSince(t0);
+
+  t0 = Clock::now();
+  if (result.found < config_.min_inliers) {
+    result.timings.pose = msSince(t0);
+    return false;
+  }
+  PoseResult pose = solvePose(found, T, velocity_);
+  if (pose.ok && config_.readout_time > 0.0 && have_pose_) {
+    // The rolling-shutter model needs the motion at this frame: once the pose is known, take the velocity it
+    // implies and solve again.
+    const double dt = frame.time() - last_time_;
+    if (dt > 1e-3 && dt < 0.5) {
+      const Vector6d v = logSE3(pose.camera_from_world * last_pose_.inverse()) / dt;
+      const PoseResult again = solvePose(found, pose.camera_from_world, v, 4);
+      if (again.ok) {
+        pose = again;
+        velocity_ = v;
+      }
+    }
+  }
+  result.timings.pose = msSince(t0);
+  if (!pose.ok) return false;
+  result.inliers = pose.inliers;
+  for (std::size_t i = 0; i < found.size(); ++i)
+    if (pose.weights[i] > 0.1) ++statistics_[found[i].point->id].found;
+  last_found_ = found;
+  last_weights_ = pose.weights;
+
+  const double share = result.searched > 0 ? double(result.inliers) / double(result.searched) : 0.0;
+  if (share < config_.lost_share || result.inliers < config_.min_inliers) return false;
+  result.state = share >= config_.good_share ? TrackingState::Good : TrackingState::Dodgy;
+  result.pose_valid = true;
+  result.world_from_camera = pose.camera_from_world.inverse();
+  result.covariance = worldCovariance(pose.camera_from_world, pose.covariance);
+  std::vector<double> depths;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    if (pose.weights[i] <= 0.1) continue;
+    const double z = (pose.camera_from_world * found[i].point->position).z();
+    if (z > 0.0) depths.push_back(z);
+  }
+  if (!depths.empty()) {
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+    result.mean_depth = depths[depths.size() / 2];
+  }
+  // The motion model.
+  if (have_pose_ && config_.readout_time == 0.0) {
+    const double dt = frame.time() - last_time_;
+    if (dt > 1e-3 && dt < 0.5) velocity_ = logSE3(pose.camera_from_world * last_pose_.inverse()) / dt;
+  }
+  last_pose_ = pose.camera_from_world;
+  last_time_ = frame.time();
+  have_pose_ = true;
+  return true;
+}
+
+void Tracker::maybeAddKeyFrame(const std::shared_ptr<const Frame>& frame, const MapSnapshot& map,
+                               const TrackInput& input, TrackResult& result) {
+  if (result.state != TrackingState::Good) return;
+  if (last_keyframe_inliers_ == 0) last_keyframe_inliers_ = result.inliers;  // the first frame on a new map
+  if (frame->time() - last_keyframe_time_ < config_.keyframe_min_interval) return;
+  if (mapper_.queueSize() > 0) return;
+  const Eigen::Vector3d centre = last_pose_.inverse().translation();
+  double nearest = 1e18;
+  for (const KeyFrameView& kf : map.keyframes)
+    nearest = std::min(nearest, (kf.camera_from_world.inverse().translation() - centre).norm());
+  // tum_ardrone's rule (far enough from every keyframe relative to the scene depth, or metrically once the scale
+  // is known), plus ORB-SLAM's: the view has changed so much that the map's points are running out.
+  const bool far = nearest > config_.keyframe_distance * std::max(1e-3, result.mean_depth) ||
+                   (input.metric_scale > 0.0 && nearest * input.metric_scale > config_.keyframe_metric_distance);
+  const bool view_changed = result.inliers < config_.keyframe_view_change * last_keyframe_inliers_;
+  if (!far && !view_changed) return;
+  KeyFrameCandidate candidate;
+  candidate.frame = frame;
+  candidate.camera_from_world = last_pose_;
+  candidate.velocity = velocity_;
+  for (std::size_t i = 0; i < last_found_.size(); ++i) {
+    if (last_weights_[i] < 0.5) continue;
+    const Found& f = last_found_[i];
+    candidate.measurements.push_back(Measurement{f.point->id, f.pixel, camera_.pixelToNormalised(f.pixel), f.level});
+  }
+  if (!mapper_.addKeyFrame(std::move(candidate))) return;
+  last_keyframe_time_ = frame->time();
+  last_keyframe_inliers_ = result.inliers;
+  result.keyframe_added = true;
+}
+
+void Tracker::sendStatistics(bool force) {
+  if (!force && ++frames_since_statistics_ < config_.statistics_every) return;
+  frames_since_statistics_ = 0;
+  if (statistics_.empty()) return;
+  std::vector<PointStatistic> s;
+  s.reserve(statistics_.size());
+  for (const auto& [id, stat] : statistics_) s.push_back(stat);
+  statistics_.clear();
+  mapper_.reportStatistics(std::move(s));
+}
+
+Matrix6d Tracker::worldCovariance(const Eigen::Isometry3d& camera_from_world, const Matrix6d& covariance) const {
+  // The optimiser's covariance is of a left perturbation eps of camera_from_world. world_from_camera then moves by
+  // the left world-frame twist -Ad(world_from_camera) eps, whose effect on the position is v + w x t.
+  const Eigen::Isometry3d Twc = camera_from_world.inverse();
+  const Eigen::Matrix3d R = Twc.linear();
+  const Eigen::Vector3d t = Twc.translation();
+  Matrix6d Ad = Matrix6d::Zero();
+  Ad.topLeftCorner<3, 3>() = R;
+  Ad.topRightCorner<3, 3>() = skew(t) * R;
+  Ad.bottomRightCorner<3, 3>() = R;
+  Matrix6d P = Matrix6d::Identity();
+  P.topRightCorner<3, 3>() = -skew(t);
+  const Matrix6d J = -P * Ad;
+  return J * covariance * J.transpose();
+}
+
+}  // namespace tracking
+}  // namespace core
+}  // namespace ardrone_nav
