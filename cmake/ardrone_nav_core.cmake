@@ -12,6 +12,8 @@
 #   plan      the flight language (parser, executor) and the autopilot that runs it  -> control
 #   control   position PIDs in the body frame, the autopilot's safety state machine -> util
 #   sim       the simulated AR.Drone 2.0: physics, sensors, firmware, world, renderer, link  -> protocol, video, net
+#   evaluation  the tracker's measuring tools: TUM trajectories and image folders, camera calibration YAML,
+#             association, Umeyama alignment, absolute trajectory error  -> util, Eigen, yaml-cpp, OpenCV core
 #   net       sockets, pcap captures with IPv4/TCP reassembly          -> util, libpcap
 #   video     PaVE framing, H.264 decoder/encoder on libavcodec         -> util, libav*, OpenCV
 #   protocol  AT commands, navdata                                      -> util
@@ -50,6 +52,7 @@ ardrone_nav_core_module(video DEPENDS ardrone_nav_util PkgConfig::LIBAV opencv_c
 ardrone_nav_core_module(net DEPENDS ardrone_nav_util PkgConfig::PCAP)
 ardrone_nav_core_module(sim DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net Eigen3::Eigen yaml-cpp
                         opencv_core opencv_imgproc opencv_imgcodecs)
+ardrone_nav_core_module(evaluation DEPENDS ardrone_nav_util Eigen3::Eigen yaml-cpp opencv_core)
 ardrone_nav_core_module(driver DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net)
 ardrone_nav_core_module(estimation DEPENDS ardrone_nav_util ardrone_nav_driver Eigen3::Eigen)
 ardrone_nav_core_module(control DEPENDS ardrone_nav_util Eigen3::Eigen)
