@@ -133,6 +133,7 @@ endif()
 # Data the nodes and users read at run time, and the Python tools.
 install(DIRECTORY launch config worlds flightplans rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(PROGRAMS scripts/convert_ardrone_autonomy_bag scripts/extract_textures.py scripts/mission_runner
+                 scripts/make_trajectory.py scripts/castle_to_tum.py
         DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -208,6 +209,11 @@ if(CATKIN_ENABLE_TESTING)
   add_test(NAME tools_cli
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_tools_cli.py
                    --tools-dir ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+
+  # The visual tracker's evaluation tools: render_sequence's folders, castle_to_tum.py, test/data/trajectories/.
+  add_test(NAME evaluation_tools
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_evaluation_tools.py
+                   --tools-dir ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION} --source-dir ${PROJECT_SOURCE_DIR})
 
   # The launch files as roslaunch reads them: roslaunch-check, the nodes and parameters of sim.launch and
   # ardrone.launch with their arguments, the rviz config, the install rules (in the devel space's environment).

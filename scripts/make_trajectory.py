@@ -3,6 +3,7 @@
 
 Usage: make_trajectory.py SHAPE [--out FILE] [--rate HZ] [--check]
        make_trajectory.py all --out-dir DIR
+       make_trajectory.py from-flight GROUND_TRUTH.tum --out FILE [--rate HZ] [--name NAME]
 
 Shapes (docs/evaluation.md and test/data/trajectories/README.md say what each is for):
   figure8_32s       32 s in the default room: hover at 0.8 m, climb to 1.2 m, two figure-eights (1.8 m x 0.7 m,
@@ -16,6 +17,10 @@ Shapes (docs/evaluation.md and test/data/trajectories/README.md say what each is
   static            3 s without motion at (0, 0, 1) facing +x
   pure_rotation     3 s of yaw at up to 20 deg/s about the front camera's optical centre, which stays at
                     (0.21, 0, 1): the body moves on a circle of 0.21 m around it
+
+from-flight takes the simulator's ground truth of a flight (scripts/run writes ground_truth.tum, 200 Hz) and keeps
+the part where the drone moves, from 1 s before it starts to move until it comes to rest after landing, resampled
+to --rate (position linear, rotation slerp).
 
 How a trajectory is made: position and yaw are designed as smooth functions of time (legs and turns follow a
 velocity profile that ramps up and down with a quintic smoothstep, so acceleration and jerk are continuous; the
@@ -302,7 +307,72 @@ def tum_text(shape, t, p, r, rate):
     return "\n".join(lines) + "\n"
 
 
+def slerp_rows(q0, q1, f):
+    """Row-wise slerp of unit quaternions (x, y, z, w), the shorter way."""
+    dot = np.sum(q0 * q1, axis=1)
+    q1 = np.where(dot[:, None] < 0, -q1, q1)
+    dot = np.abs(dot)
+    theta = np.arccos(np.clip(dot, -1.0, 1.0))
+    small = theta < 1e-9
+    sin = np.where(small, 1.0, np.sin(theta))
+    w0 = np.where(small, 1.0 - f, np.sin((1.0 - f) * theta) / sin)
+    w1 = np.where(small, f, np.sin(f * theta) / sin)
+    q = w0[:, None] * q0 + w1[:, None] * q1
+    return q / np.linalg.norm(q, axis=1)[:, None]
+
+
+def from_flight(path, rate, name):
+    """The moving part of a flight's ground truth, resampled: TUM text."""
+    rows = []
+    with open(path) as f:
+        for number, line in enumerate(f, 1):
+            fields = line.split()
+            if not fields or fields[0].startswith("#"):
+                continue
+            if len(fields) != 8:
+                raise SystemExit("make_trajectory: %s:%d: expected 8 fields" % (path, number))
+            rows.append([float(x) for x in fields])
+    data = np.array(rows)
+    t, p, q = data[:, 0], data[:, 1:4], data[:, 4:8]
+    q = q / np.linalg.norm(q, axis=1)[:, None]
+    moved = np.linalg.norm(p - p[0], axis=1) > 0.002
+    if not moved.any():
+        raise SystemExit("make_trajectory: %s: the drone never moves" % path)
+    first = t[np.argmax(moved)]
+    # At rest after landing: the last sample whose position differs from the final one by more than 1 mm.
+    still = np.linalg.norm(p - p[-1], axis=1) <= 0.001
+    last = t[len(t) - np.argmin(still[::-1])] if not still.all() else t[-1]
+    start, end = max(t[0], first - 1.0), last
+    grid = np.arange(math.ceil(start * rate - 1e-9), math.floor(end * rate + 1e-9) + 1) / rate
+    i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 2)
+    f = np.clip((grid - t[i]) / (t[i + 1] - t[i]), 0.0, 1.0)
+    pos = p[i] + f[:, None] * (p[i + 1] - p[i])
+    quat = slerp_rows(q[i], q[i + 1], f)
+    quat[quat[:, 3] < 0] *= -1.0
+    lines = ["# %s: AR.Drone 2.0 body trajectory of a simulated flight (scripts/run), map <- body (REP 103), TUM" % name,
+             "# made by scripts/make_trajectory.py from-flight %s (--rate %g): %.2f s to %.2f s of the flight"
+             % (os.path.basename(path), rate, grid[0], grid[-1]),
+             "# timestamp tx ty tz qx qy qz qw"]
+    for k in range(len(grid)):
+        lines.append("%.3f %.6f %.6f %.6f %.8f %.8f %.8f %.8f" % (grid[k], *pos[k], *quat[k]))
+    return "\n".join(lines) + "\n"
+
+
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "from-flight":
+        parser = argparse.ArgumentParser(prog="make_trajectory.py from-flight",
+                                         description="the moving part of a flight's ground truth, resampled")
+        parser.add_argument("ground_truth", help="the simulator's ground truth (scripts/run: ground_truth.tum)")
+        parser.add_argument("--out", required=True)
+        parser.add_argument("--rate", type=float, default=100.0)
+        parser.add_argument("--name", default="square_mission")
+        args = parser.parse_args(sys.argv[2:])
+        if not 0 < args.rate <= 1000:
+            parser.error("--rate must be in (0, 1000]")
+        text = from_flight(args.ground_truth, args.rate, args.name)
+        with open(args.out, "w") as f:
+            f.write(text)
+        return 0
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0], epilog=__doc__.split("\n", 2)[2],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("shape", choices=sorted(SHAPES) + ["all"])

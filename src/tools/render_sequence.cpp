@@ -5,6 +5,8 @@
 //                   [--motion-blur on|off] [--h264 KBIT] [--start T0] [--duration D] [--textures DIR]
 //                   [--noise SIGMA]
 //
+// Frames are at T0 + k / fps; by default T0 is the first multiple of 1 / fps at which the trajectory covers the
+// whole frame (every row's time, and the blur's derivative), and they run to the last frame it covers.
 // The trajectory is of the drone's body (TUM format, map <- body, REP 103, as the simulator writes its ground
 // truth), interpolated between its samples (position linear, rotation slerp). The camera is the simulator's front
 // camera (CameraRendererConfig::ardroneFront(): mount, intrinsics, distortion, noise) with the simulator's image
@@ -54,8 +56,8 @@ void usage() {
   std::cerr << "usage: render_sequence --world FILE --trajectory BODY.tum --out DIR [--fps 30] [--seed S]\n"
                "                       [--rolling-shutter on|off] [--motion-blur on|off] [--h264 KBIT]\n"
                "                       [--start T0] [--duration D] [--textures DIR] [--noise SIGMA]\n"
-               "  defaults: 30 fps, seed 1, rolling shutter on, motion blur on, --h264 1000 (0: no codec),\n"
-               "  from the first time the trajectory covers a whole frame to the last, noise 2 grey levels\n";
+               "  defaults: 30 fps, seed 1, rolling shutter on, motion blur on, --h264 1000 (0: no codec), noise 2\n"
+               "  grey levels; frames at multiples of 1/fps, from the first to the last the trajectory covers whole\n";
 }
 
 [[noreturn]] void badArgument(const std::string& what) {
@@ -197,13 +199,15 @@ int main(int argc, char** argv) {
   // side of a row's time: a frame needs the trajectory over [t - margin, t + margin].
   const double margin = (o.rolling_shutter ? 0.5 * config.readout_time : 0.0) + (o.motion_blur ? 0.0011 : 0.0);
   const double first_possible = body.front().time + margin, last_possible = body.back().time - margin;
-  const double t0 = o.start.value_or(first_possible);
+  const double period = 1.0 / o.fps;
+  // By default the frames lie on the grid k / fps, so that sequences rendered with and without the effects (whose
+  // margins differ) share their frame times.
+  const double t0 = o.start.value_or(std::ceil(first_possible * o.fps - 1e-9) * period);
   if (t0 < first_possible - 1e-9) {
     return fail("--start " + stamp(t0) + ": the first frame's rows need the trajectory from " + stamp(t0 - margin) +
                 " s, but it starts at " + stamp(body.front().time) + " s (earliest start " + stamp(first_possible) +
                 ")");
   }
-  const double period = 1.0 / o.fps;
   std::size_t frames = 0;
   if (o.duration) {
     frames = static_cast<std::size_t>(std::ceil(*o.duration * o.fps - 1e-9));
