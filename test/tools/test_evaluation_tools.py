@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""The tracker's evaluation tools as a user runs them: render_sequence, scripts/castle_to_tum.py, and the trajectories
-of test/data/trajectories/ with scripts/make_trajectory.py.
+"""The tracker's evaluation tools as a user runs them: render_sequence, evaluate_ate, scripts/castle_to_tum.py, and
+the trajectories of test/data/trajectories/ with scripts/make_trajectory.py.
 
 The expected values are computed here with the standard library, independently of the C++ core: TUM parsing,
 linear and slerp interpolation, the front camera's mount (0.21 m ahead, optical z = body x, x = -body y,
@@ -291,6 +291,73 @@ class RenderSequence(TempDirTest):
         self.assertIn("no.yaml", stderr)
 
 
+# ----- evaluate_ate -------------------------------------------------------------------------------------------
+
+class EvaluateAte(TempDirTest):
+    def tool(self, *args):
+        return run([os.path.join(TOOLS_DIR, "evaluate_ate")] + list(args))
+
+    def write(self, name, rows):
+        path = os.path.join(self.tmp, name)
+        with open(path, "w") as f:
+            f.write("# timestamp tx ty tz qx qy qz qw\n")
+            for t, p in rows:
+                f.write("%.6f %.9f %.9f %.9f 0 0 0 1\n" % (t, *p))
+        return path
+
+    def test_recovers_a_similarity_with_noise(self):
+        import random
+        rng = random.Random(5)
+        truth = [(0.02 * i, [2 * math.cos(0.02 * i), 1.5 * math.sin(0.026 * i), 1 + 0.3 * math.sin(0.04 * i)])
+                 for i in range(500)]
+        # estimate = S^-1 truth: p_gt = s R p_est + t with s 0.5, R 90 deg about z, t (1, 2, 3); 5 mm noise in gt units.
+        s, sigma = 0.5, 0.005
+        est = []
+        for t, (x, y, z) in truth:
+            x, y, z = x - 1, y - 2, z - 3
+            est.append((t + 0.004, [(y + rng.gauss(0, sigma)) / s, (-x + rng.gauss(0, sigma)) / s,
+                                    (z + rng.gauss(0, sigma)) / s]))
+        gt_path, est_path = self.write("gt.txt", truth), self.write("est.txt", est)
+        code, stdout, stderr = self.tool("--ground-truth", gt_path, "--estimate", est_path)
+        self.assertEqual(code, 0, stderr)
+        fields = stdout.split()
+        values = dict(zip(fields[0:12:2], (float(v) for v in fields[1:12:2])))
+        self.assertEqual(values["pairs"], 500)
+        self.assertAlmostEqual(values["scale"], s, delta=0.002)
+        self.assertAlmostEqual(values["rmse"], math.sqrt(3) * sigma, delta=0.0006)
+        self.assertLessEqual(values["median"], values["mean"] * 1.05)
+        self.assertLessEqual(values["rmse"], values["max"])
+        tx, ty, tz = (float(v) for v in fields[13:16])
+        self.assertLess(math.dist((tx, ty, tz), (1, 2, 3)), 0.01)
+        # Without alignment the error is the whole transform; with a 1 ms limit nothing pairs.
+        code, stdout, _ = self.tool("--ground-truth", gt_path, "--estimate", est_path, "--align", "none")
+        self.assertEqual(code, 0)
+        self.assertGreater(float(stdout.split()[5]), 1.0)
+        code, _, stderr = self.tool("--ground-truth", gt_path, "--estimate", est_path, "--max-diff", "0.001")
+        self.assertEqual(code, 1)
+        self.assertIn("has a ground-truth pose within 0.001 s", stderr)
+        code, stdout, stderr = self.tool("--ground-truth", gt_path, "--estimate", est_path, "--max-diff", "0.001",
+                                         "--interpolate")
+        self.assertEqual(code, 0, stderr)
+        self.assertEqual(stdout.split()[1], "499")  # the last estimate is 4 ms after the last ground truth
+
+    def test_errors(self):
+        still = self.write("still.txt", [(0.1 * i, [1, 2, 3]) for i in range(20)])
+        moving = self.write("moving.txt", [(0.1 * i, [i, i * i * 0.1, 0]) for i in range(20)])
+        code, _, stderr = self.tool("--ground-truth", moving, "--estimate", still)
+        self.assertEqual(code, 1)
+        self.assertIn("cannot align the trajectories", stderr)
+        code, _, stderr = self.tool("--ground-truth", os.path.join(self.tmp, "none.txt"), "--estimate", moving)
+        self.assertEqual(code, 1)
+        self.assertIn("none.txt: cannot read", stderr)
+        for args, message in [([], "required"), (["--align", "sim2"], "--align must be sim3, se3 or none"),
+                              (["--max-diff", "-1"], "--max-diff must be"), (["--x"], "unknown argument --x"),
+                              (["--estimate"], "--estimate needs a value")]:
+            code, _, stderr = self.tool(*(["--ground-truth", moving] + args))
+            self.assertEqual(code, 2, args)
+            self.assertIn(message, stderr)
+
+
 # ----- castle_to_tum.py --------------------------------------------------------------------------------------
 
 @unittest.skipUnless(os.path.isdir(CASTLE), "visp-images-data is not installed (scripts/setup)")
@@ -412,7 +479,7 @@ class Trajectories(TempDirTest):
 def main():
     global TOOLS_DIR, SOURCE_DIR
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--tools-dir", required=True, help="directory holding render_sequence")
+    parser.add_argument("--tools-dir", required=True, help="directory holding render_sequence and evaluate_ate")
     parser.add_argument("--source-dir", required=True, help="the repository (worlds/, scripts/, test/data/)")
     args, rest = parser.parse_known_args()
     TOOLS_DIR = os.path.abspath(args.tools_dir)
