@@ -1,5 +1,5 @@
-# libFuzzer targets for the decoders that read untrusted bytes. GCC has no libFuzzer, so this is a separate clang
-# build tree of the ROS-free core with ASan and UBSan; scripts/fuzz configures, builds and runs it.
+# libFuzzer targets for the decoders and parsers that read untrusted bytes. GCC has no libFuzzer, so this is a
+# separate clang build tree of the ROS-free core with ASan and UBSan; scripts/fuzz configures, builds and runs it.
 cmake_minimum_required(VERSION 3.16)
 project(ardrone_nav_fuzz LANGUAGES C CXX)
 set(CMAKE_CXX_STANDARD 17)
@@ -18,6 +18,7 @@ set(_fuzz_module_navdata protocol)
 set(_fuzz_module_pave video)
 set(_fuzz_module_pcap net)
 set(_fuzz_module_net_frames net)
+set(_fuzz_module_evaluation_text evaluation)
 file(GLOB _fuzzers CONFIGURE_DEPENDS "${CMAKE_CURRENT_LIST_DIR}/fuzz_*.cpp")
 set(ARDRONE_NAV_FUZZERS "")
 foreach(_src ${_fuzzers})
@@ -34,5 +35,5 @@ endforeach()
 
 # Seeds: valid inputs written by the core's own encoders (no binary files in the repo).
 add_executable(make_fuzz_seeds ${CMAKE_CURRENT_LIST_DIR}/make_fuzz_seeds.cpp)
-target_link_libraries(make_fuzz_seeds ardrone_nav_protocol ardrone_nav_video ardrone_nav_net)
+target_link_libraries(make_fuzz_seeds ardrone_nav_protocol ardrone_nav_video ardrone_nav_net ardrone_nav_evaluation)
 add_custom_target(fuzzers DEPENDS ${ARDRONE_NAV_FUZZERS} make_fuzz_seeds)

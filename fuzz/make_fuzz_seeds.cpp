@@ -1,4 +1,4 @@
-// Writes valid inputs for each fuzz target, made by the core's own drone-side encoders, into DIR/<target>/.
+// Writes valid inputs for each fuzz target, made by the core's own encoders and writers, into DIR/<target>/.
 // Usage: make_fuzz_seeds DIR
 #include <cmath>
 #include <cstdio>
@@ -7,6 +7,8 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "ardrone_nav/core/evaluation/camera_yaml.h"
+#include "ardrone_nav/core/evaluation/tum.h"
 #include "ardrone_nav/core/net/packet_builder.h"
 #include "ardrone_nav/core/net/pcap_writer.h"
 #include "ardrone_nav/core/protocol/at_commands.h"
@@ -107,5 +109,26 @@ int main(int argc, char** argv) {
     frames.insert(frames.end(), framed.begin(), framed.end());
   }
   write(root + "/fuzz_net_frames", "fragments", frames);
+
+  // evaluation text: a TUM trajectory, an image list, the front camera's calibration.
+  evaluation::Trajectory trajectory(3);
+  for (std::size_t i = 0; i < trajectory.size(); ++i) {
+    trajectory[i].time = 10.0 + 0.01 * static_cast<double>(i);
+    trajectory[i].pose.translation() = Eigen::Vector3d(0.1 * i, -0.2, 1.0);
+    trajectory[i].pose.linear() = Eigen::AngleAxisd(0.3 * i, Eigen::Vector3d(0.2, 0.1, 1).normalized()).toRotationMatrix();
+  }
+  const auto text = [](const std::string& s) { return std::vector<std::uint8_t>(s.begin(), s.end()); };
+  write(root + "/fuzz_evaluation_text", "trajectory", text(evaluation::formatTum(trajectory, "timestamp tx ty tz qx qy qz qw")));
+  write(root + "/fuzz_evaluation_text", "rgb_txt", text("# timestamp filename\n10.000000 rgb/10.000000.png\n"
+                                                        "10.033333\trgb/10.033333.png\n"));
+  evaluation::CameraCalibration camera;
+  camera.camera_name = "ardrone_front";
+  camera.width = 640;
+  camera.height = 360;
+  camera.fx = camera.fy = 570.0;
+  camera.cx = 320.0;
+  camera.cy = 180.0;
+  camera.distortion = {-0.52, 0.27, 0.0, 0.0, 0.0};
+  write(root + "/fuzz_evaluation_text", "camera_yaml", text(evaluation::formatCameraYaml(camera)));
   return 0;
 }

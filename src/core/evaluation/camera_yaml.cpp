@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <initializer_list>
+#include <iterator>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
@@ -181,17 +182,34 @@ std::string list(const std::vector<double>& v) {
   return s + "]";
 }
 
-// A camera_name as a YAML scalar: quoted unless it is a plain word.
+// A camera_name as a YAML scalar: plain when it is a simple word YAML cannot take for something else, otherwise
+// double-quoted with escapes (control bytes as \xNN; bytes of UTF-8 sequences as they are).
 std::string yamlString(const std::string& s) {
-  const bool plain = !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) {
+  const auto word = [](char ch) {
     return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_' ||
            ch == '-' || ch == '.' || ch == '/';
-  }) && !(s[0] >= '0' && s[0] <= '9') && s[0] != '-' && s[0] != '.';
+  };
+  static const char* const kSpecial[] = {"null", "Null", "NULL", "true", "True", "TRUE", "false", "False", "FALSE",
+                                         "yes", "Yes", "YES", "no", "No", "NO", "on", "On", "ON", "off", "Off", "OFF",
+                                         "y", "Y", "n", "N"};
+  const bool plain = !s.empty() && std::all_of(s.begin(), s.end(), word) && ((s[0] >= 'a' && s[0] <= 'z') ||
+                     (s[0] >= 'A' && s[0] <= 'Z') || s[0] == '_') &&
+                     std::none_of(std::begin(kSpecial), std::end(kSpecial), [&](const char* k) { return s == k; });
   if (plain) return s;
+  static const char* hex = "0123456789abcdef";
   std::string q = "\"";
   for (char ch : s) {
-    if (ch == '"' || ch == '\\') q += '\\';
-    q += ch;
+    const unsigned char c = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      q += '\\';
+      q += ch;
+    } else if (c < 0x20 || c == 0x7f) {
+      q += "\\x";
+      q += hex[c >> 4];
+      q += hex[c & 15];
+    } else {
+      q += ch;
+    }
   }
   return q + "\"";
 }

@@ -95,14 +95,20 @@ std::string formatTum(const Trajectory& trajectory, const std::string& comment) 
     std::string line;
     while (std::getline(lines, line)) out += "# " + line + "\n";
   }
-  char buf[256];
+  // Fixed 9 decimals (ns, nm) for ordinary values; beyond 1e12 that would print hundreds of digits, so those keep
+  // their 17 significant digits instead.
+  const auto number = [](double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, std::abs(v) < 1e12 ? "%.9f" : "%.17g", v);
+    return std::string(buf);
+  };
+  char buf[128];
   for (const StampedPose& p : trajectory) {
     Eigen::Quaterniond q(p.pose.rotation());
     if (q.w() < 0) q.coeffs() = -q.coeffs();  // one of the two signs, so that files diff cleanly
     const Eigen::Vector3d t = p.pose.translation();
-    std::snprintf(buf, sizeof buf, "%.9f %.9f %.9f %.9f %.9g %.9g %.9g %.9g\n", p.time, t.x(), t.y(), t.z(), q.x(),
-                  q.y(), q.z(), q.w());
-    out += buf;
+    std::snprintf(buf, sizeof buf, " %.9g %.9g %.9g %.9g\n", q.x(), q.y(), q.z(), q.w());
+    out += number(p.time) + " " + number(t.x()) + " " + number(t.y()) + " " + number(t.z()) + buf;
   }
   return out;
 }
