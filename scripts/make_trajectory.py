@@ -9,9 +9,9 @@ Shapes (docs/evaluation.md and test/data/trajectories/README.md say what each is
   figure8_32s       32 s in the default room: hover at 0.8 m, climb to 1.2 m, two figure-eights (1.8 m x 0.7 m,
                     +-0.15 m in height) with yaw swinging +-25 deg about +x; speed <= 0.6 m/s, yaw rate <= 30 deg/s
   fast              1 m/s legs (a 3 m lateral leg, a 2.5 m forward leg sideways, a 2.5 m lateral leg, a diagonal)
-                    joined by 60 deg/s yaw turns of 60 and 90 deg; about 24 s
+                    joined by 60 deg/s yaw turns of 60 and 90 deg; 21.6 s
   textureless_turn  hover facing +x at (-1.5, -2.0, 1.3), turn at up to 45 deg/s to face the plain white right wall
-                    0.8 m away, hold 2 s, turn back, hold 3 s
+                    (the camera 0.79 m from it: no FAST corner), hold 2 s, turn back, hold 3 s
   autoinit_climb    tum_ardrone's `autoInit 500 800` after take-off: hover 2 s at 0.8 m, climb 0.25 m at up to
                     0.5 m/s, hover 2 s
   static            3 s without motion at (0, 0, 1) facing +x

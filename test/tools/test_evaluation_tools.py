@@ -420,9 +420,14 @@ class Trajectories(TempDirTest):
         code, _, stderr = run(["/usr/bin/python3", os.path.join(SOURCE_DIR, "scripts/make_trajectory.py"), "all",
                                "--out-dir", self.tmp])
         self.assertEqual(code, 0, stderr)
+        # Equal to the printed digits; a last-digit difference is allowed, as numpy's sin and cos may differ by an
+        # ulp between CPUs (SIMD paths) and land a value on the other side of a rounding boundary.
         for name in SYNTHETIC:
-            with open(os.path.join(self.tmp, name + ".tum")) as a, open(self.path(name)) as b:
-                self.assertEqual(a.read(), b.read(), "%s.tum differs from make_trajectory.py's output" % name)
+            made, committed = read_tum(os.path.join(self.tmp, name + ".tum")), read_tum(self.path(name))
+            self.assertEqual(len(made), len(committed), name)
+            for (t0, p0, q0), (t1, p1, q1) in zip(made, committed):
+                self.assertEqual(t0, t1, name)
+                self.assertLess(max(abs(a - b) for a, b in zip(p0 + q0, p1 + q1)), 1.5e-6, "%s at %.3f" % (name, t0))
 
     def stats(self, name):
         poses = read_tum(self.path(name))
