@@ -456,6 +456,18 @@ class Trajectories(TempDirTest):
         self.assertGreater(speed, 0.99)
         self.assertGreater(yaw_rate, 59)
 
+    def test_square_mission_is_the_cut_flight(self):
+        poses, speed, yaw_rate = self.stats("square_mission")  # also: 100 Hz at most, no gap over 0.1 s
+        self.assertLess(os.path.getsize(self.path("square_mission")), 400 * 1024)
+        # A second on the ground before take-off, then the flight, and at rest on the ground at the end.
+        self.assertTrue(all(math.dist(p, poses[0][1]) <= 0.002 for t, p, _ in poses if t < poses[0][0] + 0.99))
+        self.assertLess(poses[0][1][2], 0.01)
+        self.assertLess(poses[-1][1][2], 0.02)
+        self.assertGreater(max(p[2] for _, p, _ in poses), 0.9)
+        self.assertGreater(max(math.hypot(p[0], p[1]) for _, p, _ in poses), 1.0)
+        self.assertGreater(poses[-1][0] - poses[0][0], 25.0)
+        self.assertLess(speed, 2.0)
+
     def test_pure_rotation_keeps_the_optical_centre(self):
         poses = read_tum(self.path("pure_rotation"))
         centres = [[a + b for a, b in zip(p, matvec(quat_to_matrix(*q), MOUNT_T))] for _, p, q in poses]
