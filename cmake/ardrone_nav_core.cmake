@@ -16,6 +16,8 @@
 #   sim       the simulated AR.Drone 2.0: physics, sensors, firmware, world, renderer, link  -> protocol, video, net
 #   evaluation  the tracker's measuring tools: TUM trajectories and image folders, camera calibration YAML,
 #             association, Umeyama alignment, absolute trajectory error  -> util, Eigen, yaml-cpp, OpenCV core
+#   sequences the front camera rendered along a trajectory in memory, the tracker run over a sequence (the
+#             tracker's tools, tests and benchmark)  -> evaluation, tracking, sim, video
 #   net       sockets, pcap captures with IPv4/TCP reassembly          -> util, libpcap
 #   video     PaVE framing, H.264 decoder/encoder on libavcodec         -> util, libav*, OpenCV
 #   protocol  AT commands, navdata                                      -> util
@@ -56,13 +58,15 @@ ardrone_nav_core_module(video DEPENDS ardrone_nav_util PkgConfig::LIBAV opencv_c
 ardrone_nav_core_module(net DEPENDS ardrone_nav_util PkgConfig::PCAP)
 ardrone_nav_core_module(sim DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net Eigen3::Eigen yaml-cpp
                         opencv_core opencv_imgproc opencv_imgcodecs)
-ardrone_nav_core_module(evaluation DEPENDS ardrone_nav_util Eigen3::Eigen yaml-cpp opencv_core)
+
 ardrone_nav_core_module(driver DEPENDS ardrone_nav_protocol ardrone_nav_video ardrone_nav_net)
 ardrone_nav_core_module(estimation DEPENDS ardrone_nav_util ardrone_nav_driver Eigen3::Eigen)
 ardrone_nav_core_module(control DEPENDS ardrone_nav_util Eigen3::Eigen)
 ardrone_nav_core_module(tracking DEPENDS ardrone_nav_util Eigen3::Eigen visp_core visp_vision visp_klt Ceres::ceres
                         opencv_core opencv_imgproc opencv_features2d opencv_calib3d opencv_video)
 target_include_directories(ardrone_nav_tracking SYSTEM PUBLIC ${VISP_INCLUDE_DIRS})
+ardrone_nav_core_module(evaluation DEPENDS ardrone_nav_util Eigen3::Eigen yaml-cpp opencv_core)
+ardrone_nav_core_module(sequences DEPENDS ardrone_nav_evaluation ardrone_nav_tracking ardrone_nav_sim ardrone_nav_video)
 ardrone_nav_core_module(plan DEPENDS ardrone_nav_control ardrone_nav_util)
 
 # The whole core, for tools and benchmarks.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <unordered_map>
 #include <unordered_set>
 
 #include <opencv2/features2d.hpp>
@@ -350,13 +351,30 @@ void MapMaker::doAddKeyFrame(KeyFrameCandidate& candidate) {
   for (const Measurement& m : candidate.measurements)
     if (map_.point(m.point) != nullptr) map_.addMeasurement(kf, m);
   map_.updateMeanDepth(kf);
-  // New points against the nearest keyframe (by camera centre), then the second nearest with what is left.
-  std::vector<std::pair<double, KeyFrame*>> near;
-  for (auto& other : map_.keyframes)
-    if (other->id != kf.id) near.emplace_back((other->centre() - kf.centre()).norm(), other.get());
-  std::sort(near.begin(), near.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  // New points against the keyframes that see most of the same points (ORB-SLAM's covisibility), skipping those
+  // too close for parallax; the nearest keyframe when none shares points.
+  std::unordered_map<int, int> shared;
+  for (const Measurement& m : kf.measurements) {
+    const MapPoint* p = map_.point(m.point);
+    if (p == nullptr) continue;
+    for (int o : p->observers)
+      if (o != kf.id) ++shared[o];
+  }
+  std::vector<std::pair<int, KeyFrame*>> neighbours;
+  for (auto& other : map_.keyframes) {
+    if (other->id == kf.id) continue;
+    const double baseline = (other->centre() - kf.centre()).norm();
+    if (baseline < 0.02 * kf.mean_depth) continue;
+    auto it = shared.find(other->id);
+    neighbours.emplace_back(it == shared.end() ? 0 : it->second, other.get());
+  }
+  std::sort(neighbours.begin(), neighbours.end(), [&](const auto& x, const auto& y) {
+    if (x.first != y.first) return x.first > y.first;
+    return (x.second->centre() - kf.centre()).norm() < (y.second->centre() - kf.centre()).norm();
+  });
   int budget = config_.max_new_points;
-  for (std::size_t i = 0; i < near.size() && i < 2 && budget > 0; ++i) budget -= addNewPoints(kf, *near[i].second, budget);
+  for (std::size_t i = 0; i < neighbours.size() && i < 3 && budget > 0; ++i)
+    budget -= addNewPoints(kf, *neighbours[i].second, budget);
   computeDescriptors(kf);
   const double insertion = msSince(t0);
 

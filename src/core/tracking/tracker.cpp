@@ -163,6 +163,12 @@ TrackResult Tracker::trackFrame(const std::shared_ptr<const Frame>& frame, const
   TrackResult result;
   result.time = frame->time();
   ++frame_counter_;
+  if (frame_counter_ % 256 == 0) {
+    // Templates of points that left the view (or the map) go.
+    for (auto it = patches_.begin(); it != patches_.end();) {
+      it = it->second.last_used + 256 < frame_counter_ ? patches_.erase(it) : std::next(it);
+    }
+  }
   const std::shared_ptr<const MapSnapshot> map = mapper_.snapshot();
   const bool has_map = map->keyframes.size() >= 2;
   result.keyframes = static_cast<int>(map->keyframes.size());
@@ -318,6 +324,8 @@ void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const Tr
       map_pending_ = true;
       initializer_.reset();
       result.map_created = true;
+      result.map_first_time = a.first->time();
+      result.map_second_time = a.second->time();
       note(InitReason::None, a.message);
     } else {
       note(a.reason, a.message);
@@ -365,6 +373,7 @@ void Tracker::project(const Frame& frame, const MapSnapshot& map, const Eigen::I
     if (level_det < 0.25 || level_det > 4.0) continue;
     c.point = &p;
     c.predicted = px;
+    c.source_level = p.source_level;
     out.push_back(c);
   }
 }
@@ -390,14 +399,15 @@ void Tracker::reproject(const Eigen::Isometry3d& T, const Vector6d& velocity, in
 const WarpedPatch* Tracker::patchFor(const MapSnapshot& map, const Candidate& c) {
   // A warped template stays good while the point's source is the same and the warp has barely changed (the
   // pose changes little between frames): warping 8x8 bilinear samples per point per frame is the cost saved.
-  CachedPatch& cached = patches_[c.point->id];
-  const double scale = std::ldexp(1.0, c.point->source_level - c.level);
+  // Keyed by point and search level: the coarse stage's template of a point lives beside its fine one.
+  CachedPatch& cached = patches_[(static_cast<std::int64_t>(c.point->id) << 2) | c.level];
+  const double scale = std::ldexp(1.0, c.source_level - c.level);
   const bool reusable = cached.last_used != 0 && cached.patch.level == c.level &&
                         cached.version == c.point->version &&
                         (c.warp - cached.patch.warp).cwiseAbs().maxCoeff() * scale < 0.04;
   if (!reusable) {
     const KeyFrameView& source = map.keyframes[static_cast<std::size_t>(c.point->source_index)];
-    makeWarpedPatch(*source.frame, c.point->source_level, c.point->source_pixel, c.warp, c.level, cached.patch);
+    makeWarpedPatch(*source.frame, c.source_level, c.point->source_pixel, c.warp, c.level, cached.patch);
     cached.version = c.point->version;
   }
   cached.last_used = frame_counter_;
@@ -405,16 +415,18 @@ const WarpedPatch* Tracker::patchFor(const MapSnapshot& map, const Candidate& c)
 }
 
 int Tracker::search(const Frame& frame, const MapSnapshot& map, std::vector<Candidate>& candidates, double radius,
-                    std::vector<Found>& found, bool fallback_refine) {
+                    std::vector<Found>& found, bool fallback_refine, bool record) {
   found.clear();
   int searched = 0;
   for (const Candidate& c : candidates) {
     const WarpedPatch* patch = patchFor(map, c);
     if (!patch->valid) continue;
     ++searched;
-    PointStatistic& stat = statistics_[c.point->id];
-    stat.point = c.point->id;
-    ++stat.searched;
+    if (record) {
+      PointStatistic& stat = statistics_[c.point->id];
+      stat.point = c.point->id;
+      ++stat.searched;
+    }
     const Eigen::Vector2d predicted(zeroToLevel(c.predicted.x(), c.level), zeroToLevel(c.predicted.y(), c.level));
     const cv::Mat& image = frame.image(c.level);
     Eigen::Vector2d at;
@@ -479,9 +491,16 @@ bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isomet
   }
   if (force_coarse || !have_pose_ || motion_px > config_.coarse_motion_px) {
     t0 = Clock::now();
+    // Any point can be searched coarsely: its template is taken from as many levels up in its source keyframe
+    // as the search goes up in the frame (a larger, blurrier patch at the same scale).
     std::vector<Candidate> coarse;
-    for (const Candidate& c : candidates)
-      if (c.level >= config_.coarse_min_level) coarse.push_back(c);
+    for (Candidate c : candidates) {
+      const int up = std::max(0, config_.coarse_min_level - c.level);
+      if (c.source_level + up >= kPyramidLevels) continue;
+      c.level += up;
+      c.source_level += up;
+      coarse.push_back(c);
+    }
     std::sort(coarse.begin(), coarse.end(), [&](const Candidate& a, const Candidate& b) {
       return mix(static_cast<std::uint32_t>(a.point->id), frame_counter_) <
              mix(static_cast<std::uint32_t>(b.point->id), frame_counter_);
@@ -489,7 +508,7 @@ bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isomet
     if (static_cast<int>(coarse.size()) > config_.coarse_points) coarse.resize(static_cast<std::size_t>(config_.coarse_points));
     if (coarse.size() >= 10) {
       result.coarse_stage = true;
-      result.coarse_searched = search(frame, map, coarse, config_.coarse_radius, found, false);
+      result.coarse_searched = search(frame, map, coarse, config_.coarse_radius, found, false, false);
       result.coarse_found = static_cast<int>(found.size());
       if (found.size() >= 8) {
         const PoseResult coarse_pose = solvePose(found, T, velocity_);
@@ -513,22 +532,30 @@ bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isomet
     candidates.resize(static_cast<std::size_t>(config_.max_points));
   }
   const double radius = result.coarse_stage ? config_.fine_radius : config_.fine_radius_no_coarse;
-  // Two passes: a first share of the points corrects the prior, so that the rest start within a fraction of a
-  // pixel (fewer alignment iterations, fewer misses).
-  const std::size_t first_pass = std::min(candidates.size(), static_cast<std::size_t>(config_.fine_first_pass));
-  std::vector<Candidate> rest(candidates.begin() + static_cast<std::ptrdiff_t>(first_pass), candidates.end());
-  candidates.resize(first_pass);
-  result.searched = search(frame, map, candidates, radius, found, true);
-  if (!rest.empty() && found.size() >= 20) {
-    const PoseResult early = solvePose(found, T, velocity_, 4);
-    if (early.ok && early.inliers >= 15) {
-      T = early.camera_from_world;
-      reproject(T, velocity_, frame.height(), rest);
+  // A first pass corrects the prior for the rest: a share of the points, searched one level up (corners within a
+  // radius twice as wide in level-0 pixels, templates from one level up in their keyframes), then a quick pose.
+  // The fine pass then starts within a fraction of a pixel: direct alignment at level 0 needs that (its basin is
+  // a few pixels), and it converges in fewer iterations.
+  if (config_.fine_first_pass > 0 && !candidates.empty()) {
+    std::vector<Candidate> first;
+    for (std::size_t i = 0; i < candidates.size() && static_cast<int>(first.size()) < config_.fine_first_pass; ++i) {
+      Candidate c = candidates[i];
+      const int up = std::max(0, 1 - c.level);
+      if (c.source_level + up >= kPyramidLevels) continue;
+      c.level += up;
+      c.source_level += up;
+      first.push_back(c);
+    }
+    search(frame, map, first, config_.fine_radius_no_coarse, found, true, false);
+    if (found.size() >= 20) {
+      const PoseResult early = solvePose(found, T, velocity_, 4);
+      if (early.ok && early.inliers >= 15) {
+        T = early.camera_from_world;
+        reproject(T, velocity_, frame.height(), candidates);
+      }
     }
   }
-  std::vector<Found> more;
-  result.searched += search(frame, map, rest, radius, more, true);
-  found.insert(found.end(), more.begin(), more.end());
+  result.searched = search(frame, map, candidates, radius, found, true, true);
   result.found = static_cast<int>(found.size());
   result.timings.search = msSince(t0);
 
@@ -590,7 +617,8 @@ void Tracker::maybeAddKeyFrame(const std::shared_ptr<const Frame>& frame, const 
                                const TrackInput& input, TrackResult& result) {
   if (result.state != TrackingState::Good) return;
   if (last_keyframe_inliers_ == 0) last_keyframe_inliers_ = result.inliers;  // the first frame on a new map
-  if (frame->time() - last_keyframe_time_ < config_.keyframe_min_interval) return;
+  const double since = frame->time() - last_keyframe_time_;
+  if (since < std::min(config_.keyframe_min_interval, config_.keyframe_min_interval_view_change)) return;
   if (mapper_.queueSize() > 0) return;
   const Eigen::Vector3d centre = last_pose_.inverse().translation();
   double nearest = 1e18;
@@ -601,7 +629,7 @@ void Tracker::maybeAddKeyFrame(const std::shared_ptr<const Frame>& frame, const 
   const bool far = nearest > config_.keyframe_distance * std::max(1e-3, result.mean_depth) ||
                    (input.metric_scale > 0.0 && nearest * input.metric_scale > config_.keyframe_metric_distance);
   const bool view_changed = result.inliers < config_.keyframe_view_change * last_keyframe_inliers_;
-  if (!far && !view_changed) return;
+  if (!(far && since >= config_.keyframe_min_interval) && !view_changed) return;
   KeyFrameCandidate candidate;
   candidate.frame = frame;
   candidate.camera_from_world = last_pose_;

@@ -42,7 +42,7 @@ struct MapMakerConfig {
   double min_shi_tomasi = 20.0;      ///< corner score for a new point candidate (level 0; halved per level)
   double epipolar_px = 2.0;          ///< distance to the epipolar line (search level px)
   int max_ssd = 64 * 18 * 18;        ///< zero-mean SSD for a match (8x8 patch, 18 grey levels RMS)
-  double min_new_point_parallax_deg = 0.5;
+  double min_new_point_parallax_deg = 1.0;
   int cull_min_searched = 20;        ///< a point is judged after this many searches by the tracker...
   double cull_min_found_ratio = 0.25;  ///< ...and removed when found in fewer of them
   double idle_cpu_share = 0.20;      ///< mapping's CPU share (of one core, averaged over 10 s) above which idle

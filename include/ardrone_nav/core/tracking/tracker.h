@@ -69,7 +69,7 @@ struct TrackerConfig {
   double coarse_motion_px = 10.0; ///< predicted image motion above which the coarse stage runs
   double fine_radius = 5.0;       ///< px at the search level, after the coarse stage...
   double fine_radius_no_coarse = 6.0;  ///< ...or without it
-  int fine_first_pass = 200;      ///< points of the fine stage's first pass, which corrects the prior for the rest
+  int fine_first_pass = 150;      ///< points of the fine stage's first pass (one level up), which corrects the prior
   int max_ssd = 64 * 20 * 20;     ///< zero-mean SSD to accept a corner (8x8 patch, 20 grey levels RMS)
   double max_refined_mse = 14.0 * 14.0;  ///< after sub-pixel refinement, per pixel
   double velocity_decay = 0.9;    ///< constant-velocity prior decay per frame (PTAM)
@@ -80,6 +80,8 @@ struct TrackerConfig {
   int lost_frames = 3;            ///< consecutive lost frames before the state is LOST
 
   double keyframe_min_interval = 0.5;   ///< s (tum_ardrone: 0.5 s)
+  /// s: the shorter interval allowed when the view changes fast (a turn), where waiting would run out of map
+  double keyframe_min_interval_view_change = 0.15;
   double keyframe_distance = 0.075;     ///< x the median scene depth (tum_ardrone's 0.075)
   double keyframe_metric_distance = 0.4;  ///< m, once the metric scale is known (tum_ardrone)
   double keyframe_view_change = 0.6;    ///< a keyframe when inliers fall below this share of the last keyframe's
@@ -126,7 +128,8 @@ struct TrackResult {
   double mean_depth = 0.0;   ///< median depth of the inliers (SLAM units)
   bool keyframe_added = false;
   bool relocalised = false;  ///< this frame recovered from LOST
-  bool map_created = false;  ///< this frame completed the initialisation
+  bool map_created = false;  ///< this frame completed the initialisation...
+  double map_first_time = 0.0, map_second_time = 0.0;  ///< ...from the frames of these times
   InitReason init_reason = InitReason::None;  ///< while initialising: why there is no map yet
   std::string init_message;
   int mapping_queue = 0;
@@ -183,7 +186,8 @@ class Tracker {
     const PointView* point = nullptr;
     Eigen::Vector2d predicted;  ///< level-0 pixel
     Eigen::Matrix2d warp;
-    int level = 0;
+    int level = 0;              ///< search level in the frame
+    int source_level = 0;       ///< level of the source keyframe the template is taken from
   };
   struct Found {
     const PointView* point = nullptr;
@@ -199,8 +203,9 @@ class Tracker {
                std::vector<Candidate>& out);
   void reproject(const Eigen::Isometry3d& T, const Vector6d& velocity, int height,
                  std::vector<Candidate>& candidates) const;
+  /// Searches the candidates' patches; @p record counts them in the point statistics sent to the mapper.
   int search(const Frame& frame, const MapSnapshot& map, std::vector<Candidate>& candidates, double radius,
-             std::vector<Found>& found, bool fallback_refine);
+             std::vector<Found>& found, bool fallback_refine, bool record);
   PoseResult solvePose(const std::vector<Found>& found, const Eigen::Isometry3d& T, const Vector6d& velocity,
                        int iterations = 0) const;
   const WarpedPatch* patchFor(const MapSnapshot& map, const Candidate& c);
@@ -234,7 +239,7 @@ class Tracker {
   int last_keyframe_inliers_ = 0;
   std::uint64_t frame_counter_ = 0;
   std::uint64_t last_snapshot_version_ = 0;
-  std::unordered_map<int, CachedPatch> patches_;
+  std::unordered_map<std::int64_t, CachedPatch> patches_;
   std::vector<Found> last_found_;       ///< the last tracked frame's measurements (for its keyframe)
   std::vector<double> last_weights_;
   std::unordered_map<int, PointStatistic> statistics_;
