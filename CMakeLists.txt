@@ -185,6 +185,10 @@ if(CATKIN_ENABLE_TESTING)
   add_test(NAME core_ros_free
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/check_core_ros_free.py --source-dir ${PROJECT_SOURCE_DIR})
 
+  # No tracked file sends its reader outside the repository (shared notes, a machine's own paths, missing pages).
+  add_test(NAME doc_references
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/check_doc_references.py --source-dir ${PROJECT_SOURCE_DIR})
+
   # rostest: test/ros/*.test, with their C++ test nodes test/ros/<name>.cpp (gtest, linked to the ROS layer).
   find_package(rostest REQUIRED)
   file(GLOB _rostest_nodes CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/test/ros/*.cpp")

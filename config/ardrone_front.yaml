@@ -1,5 +1,5 @@
 # AR.Drone 2.0 front camera, 640x360 live stream (H.264 360p), plumb_bob model.
-# The simulator's calibration and the recommended default of shared/docs/drone-figures.md section 3.2: the four
+# The simulator's calibration and the default that docs/drone-figures.md section 3.2 derives: the four
 # published plumb_bob fits of real drones agree on fx ~ fy ~ 564..573 px and k1 ~ -0.51..-0.54, disagree on cy
 # (135 or 180 px); this file takes the rounded common values with the principal point at the image centre.
 # Calibrate your own drone (camera_calibration) and pass its file as ~camera_info_url.

@@ -1,4 +1,4 @@
-# The StateEstimator's filter (estimator/state): the joint 10-state EKF of shared/docs/method.md §6 at the time of
+# The StateEstimator's filter (estimator/state): the joint 10-state EKF of docs/method.md §6 at the time of
 # its newest fused measurement, its covariance, the metric scale of the visual map, and what became of its input.
 # REP 103, SI units: world frame `map` (x forward at initialisation, y left, z up), roll > 0 right side down,
 # pitch > 0 nose down, yaw counter-clockwise in (-pi, pi]. docs/estimator.md describes every field.

@@ -1,6 +1,6 @@
 # The Driver's link to the drone, published on ardrone/link_status at ~status_rate (10 Hz).
 #
-# round_trip is what the state estimator needs (shared/docs/method.md section 6): navdata stamps map the drone's
+# round_trip is what the state estimator needs (docs/method.md section 6): navdata stamps map the drone's
 # clock to ROS time, which removes the arrival jitter but cannot remove the constant one-way navdata delay; the
 # round trip (AT*CONFIG sent -> navdata with the ACK bit arrived, less half a navdata period) bounds it.
 Header header

@@ -2,7 +2,7 @@
 """The user tools navdata_dump and pave_dump against inputs built here, byte by byte, independently of the C++ core.
 
 Navdata packets, PaVE frames, IPv4/UDP/TCP headers and pcap files are written with struct from the protocol notes
-(shared/docs/ardrone2-protocol.md), so that a mistake shared by the core's encoders and decoders cannot hide. The
+(docs/wire-protocol.md), so that a mistake shared by the core's encoders and decoders cannot hide. The
 live modes run against small fake drones on 127.0.0.1 (ephemeral ports, short timeouts). H.264 decoding is checked
 on a real stream when the codec_selfcheck tool is there to serve one.
 

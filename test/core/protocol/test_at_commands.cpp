@@ -7,7 +7,7 @@
 using namespace ardrone_nav::core;
 
 TEST(AtFloat, MatchesTheProtocolTable) {
-  // shared/docs/ardrone2-protocol.md, "float sent as the int32 reinterpretation of its IEEE-754 bits"
+  // docs/wire-protocol.md, AT commands: a float travels as the decimal value of the int32 with the same bits
   EXPECT_EQ(atFloatToInt(-0.8f), -1085485875);
   EXPECT_EQ(atFloatToInt(0.5f), 1056964608);
   EXPECT_EQ(atFloatToInt(-0.5f), -1090519040);

@@ -1,5 +1,5 @@
 // The simulated AR.Drone 2.0's rigid body, inner loops, contact, battery, wind and the firmware flight control,
-// against the figures of shared/docs/drone-figures.md §1 (see docs/simulator-physics.md).
+// against the figures of docs/drone-figures.md §1 (see docs/simulator-physics.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>

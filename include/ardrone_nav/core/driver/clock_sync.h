@@ -10,7 +10,7 @@
  * (Theil-Sen: the high bins of a link stall cannot tilt it), puts the line with that slope through the lowest
  * bin minimum, and maps drone_time -> drone_time + offset + drift * (drone_time - ref).
  *
- * As shared/docs/method.md §6 says, one-way traffic cannot separate the offset from the constant link delay: the
+ * As docs/method.md §6 says, one-way traffic cannot separate the offset from the constant link delay: the
  * mapped stamp is "capture time + the smallest navdata delay". The driver publishes the measured round trip so
  * that the estimator can account for that delay; the stamps themselves no longer jitter.
  *

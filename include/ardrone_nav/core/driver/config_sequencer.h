@@ -6,7 +6,7 @@
  *
  * The handshake is a round trip the protocol gives for free: the time from sending a CONFIG to the arrival of
  * the first navdata packet with the ACK bit is command delay + navdata delay + the wait for the drone's next
- * navdata packet. That is what shared/docs/method.md §6 asks the driver to measure, since one-way traffic cannot
+ * navdata packet. That is what docs/method.md §6 asks the driver to measure, since one-way traffic cannot
  * separate the link delay from the clock offset.
  *
  * A pure state machine: the driver feeds it the navdata state bits (navdata thread) and calls tick() from its

@@ -5,7 +5,7 @@
  * A raw sample (config_sequencer.h) is command delay + the wait for the drone's next navdata packet + navdata
  * delay. The wait is uniform over one navdata period (5 ms in full mode), so the estimator subtracts half the
  * measured navdata period from each sample: what remains is the link's two one-way delays, the figure the
- * estimator needs (shared/docs/method.md §6). The median of a window resists the odd sample that waited behind a
+ * estimator needs (docs/method.md §6). The median of a window resists the odd sample that waited behind a
  * retransmission or a busy sender tick.
  */
 #pragma once

@@ -54,7 +54,7 @@ struct VideoReceiverOptions {
   VideoPixelFormat format = VideoPixelFormat::Mono8;
   double timestamp_offset = 0.0;  ///< s subtracted from the mapped PaVE timestamp (exposure -> timestamp)
   /// s, the smallest capture-to-arrival delay, subtracted when the PaVE clock is not the navdata clock. The
-  /// default is the low end of the 60-120 ms capture-to-arrival figure of shared/docs/drone-figures.md §4 (an
+  /// default is the low end of the 60-120 ms capture-to-arrival figure of docs/drone-figures.md §4 (an
   /// assumption there too); a drone calibrated against a known clock gives the real figure.
   double video_latency = 0.06;
   double max_latency = 2.0;       ///< s; a drone-clock stamp further before the arrival is not trusted

@@ -1,6 +1,6 @@
 /**
  * @file filter_model.h
- * @brief The state estimator's models (shared/docs/method.md §3, §4, §6) in REP 103: the 10-state prediction
+ * @brief The state estimator's models (docs/method.md §3, §4, §6) in REP 103: the 10-state prediction
  * model with the constants c1..c8, the navdata observation model and the visual pose observation model, each
  * with its analytic Jacobian. ROS-free, Eigen only; every function is pure (no state), so the tests can check
  * each Jacobian against numeric differentiation and each step against the model equations.

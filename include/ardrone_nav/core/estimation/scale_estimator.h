@@ -1,6 +1,6 @@
 /**
  * @file scale_estimator.h
- * @brief The metric scale of the monocular map (shared/docs/method.md §5): the closed-form errors-in-variables
+ * @brief The metric scale of the monocular map (docs/method.md §5): the closed-form errors-in-variables
  * maximum-likelihood estimate over displacement pairs, with tum_ardrone's pair weighting, minimum length and
  * median gating, and the estimate's accuracy.
  *

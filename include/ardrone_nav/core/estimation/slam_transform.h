@@ -1,6 +1,6 @@
 /**
  * @file slam_transform.h
- * @brief The visual pose observation's geometry (shared/docs/method.md §4): the SLAM map frame to the world
+ * @brief The visual pose observation's geometry (docs/method.md §4): the SLAM map frame to the world
  * frame `map` (scale, yaw offset, translation), the camera-to-body transform E_DC, and Euler angles.
  *
  * The tracker's map has its z axis along gravity (method.md §2), so SLAM and world differ by a yaw rotation, a

@@ -1,6 +1,6 @@
 /**
  * @file state_estimator.h
- * @brief The delay-compensating state estimator (shared/docs/method.md §3-§6): one joint 10-state EKF with a
+ * @brief The delay-compensating state estimator (docs/method.md §3-§6): one joint 10-state EKF with a
  * full covariance, fed by navdata, by the commands sent and by the visual tracker's poses, each fused at the time
  * it was taken, with the metric scale of the visual map estimated alongside. ROS-free; the StateEstimator
  * nodelet wires it to topics. Not thread-safe: the owner serialises calls (the nodelet holds one mutex).

@@ -2,7 +2,7 @@
  * @file at_commands.h
  * @brief AT commands of the AR.Drone 2.0 (UDP 5556): the client-side encoder and the drone-side parser.
  *
- * Wire format (shared/docs/ardrone2-protocol.md): `AT*NAME=<seq>[,<arg>]*` terminated by `\r`; several commands
+ * Wire format (docs/wire-protocol.md): `AT*NAME=<seq>[,<arg>]*` terminated by `\r`; several commands
  * per datagram, never split, at most 1024 bytes a datagram. Integers in decimal, strings in double quotes, floats
  * as the decimal int32 reinterpretation of their IEEE-754 bits.
  */

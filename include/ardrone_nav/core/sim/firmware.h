@@ -4,7 +4,7 @@
  * machine, the communication watchdog and the navdata stream's modes. No sockets and no physics here: the
  * simulator feeds it datagrams (already through the link model) and asks it for navdata and flight demands.
  *
- * Behaviour follows shared/docs/ardrone2-protocol.md: bootstrap navdata until general:navdata_demo is set,
+ * Behaviour follows docs/wire-protocol.md: bootstrap navdata until general:navdata_demo is set,
  * demo mode (~15 Hz, option mask honoured) or full mode (~200 Hz, every option); CONFIG sets state bit 6 until
  * AT*CTRL=..,5; REF bit 9 takes off / lands, REF bit 8's 0 -> 1 edge toggles emergency; low battery blocks
  * take-off; FTRIM only on the ground; no AT traffic for 50 ms sets bit 30, for 250 ms while flying hovers, for

@@ -3,8 +3,8 @@
  * @brief The Wi-Fi link between the simulated drone and the ground: one-way delays with jitter, UDP loss,
  * video stalls and scripted outages, per channel, in simulated time.
  *
- * Figures (shared/docs/drone-figures.md §4): tum_ardrone's round-trip priors are 25-50 ms; the research note's
- * recommendation, labelled there as an assumption, is 10-20 ms one-way navdata delay with ±5 ms jitter, video
+ * Figures (docs/drone-figures.md §4): tum_ardrone's round-trip priors are 25-50 ms; the ranges assumed from them,
+ * labelled there as assumptions, are 10-20 ms one-way navdata delay with ±5 ms jitter, video
  * capture-to-arrival 60-120 ms with 10-30 ms jitter, outages of 3 s and video stalls of 1 s. The defaults below
  * are those middle values; every one is a parameter that can change while the simulator runs (0 to 2 s).
  *

@@ -4,7 +4,7 @@
  * (attitude, climb rate, yaw rate), with drag, wind and gusts, ground contact and battery drain; and the
  * firmware's outer flight control (take-off, landing, hover on the measured velocity, progressive commands).
  *
- * Every figure is anchored on shared/docs/drone-figures.md (source keys in brackets, e.g. [PPZ-J]); values with
+ * Every figure is anchored on docs/drone-figures.md (source keys in brackets, e.g. [PPZ-J], defined there); values with
  * no source there are marked ASSUMPTION with what they are anchored on. docs/simulator-physics.md shows the
  * arithmetic and the measured step responses.
  *

@@ -3,7 +3,7 @@
  * @brief The simulated AR.Drone 2.0's sensors and the firmware's own estimates, with error models anchored on
  * AR.Drone 2.0 figures, written into navdata option fields in wire units and signs.
  *
- * Every parameter below names the figure it comes from with the source key of shared/docs/drone-figures.md (e.g.
+ * Every parameter below names the figure it comes from with the source key of docs/drone-figures.md (e.g.
  * [TUD]), or is labelled ASSUMPTION with what it is anchored on. The values were fixed from those figures before
  * the estimator was tuned and must not be changed to make it look better; docs/simulator-physics.md tabulates them.
  *
@@ -128,7 +128,7 @@ struct GyroParams {
   /// rad/s/sqrt(s), random walk of that bias: its sigma grows by 1 deg/min over 10 min. ASSUMPTION.
   double bias_walk = 1.19e-5;
   /// LSB per deg/s of raw_gyros: 1 / 1.059e-3 rad/s per count = 16.48, an AR.Drone 2 config.ini (drone-figures
-  /// §2.2, find_string id 55815769567), matching a ±2000 deg/s part.
+  /// §2.2: one drone's factory gyros_gains), matching a ±2000 deg/s part.
   double lsb_per_deg_per_s = 16.48;
 };
 
