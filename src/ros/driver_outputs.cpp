@@ -1,5 +1,6 @@
 #include "ardrone_nav/ros/driver_outputs.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -52,6 +53,14 @@ geometry_msgs::TransformStamped cameraTransform(const std::string& base, const s
   return t;
 }
 
+// Wall seconds without ROS time after the first navdata before the driver warns, and between its warnings.
+constexpr double kClockGrace = 2.0;
+constexpr double kClockReportPeriod = 10.0;
+
+double steadySeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 }  // namespace
 
 DriverOutputs::DriverOutputs(ros::NodeHandle nh, ros::NodeHandle private_nh, const std::string& name,
@@ -100,9 +109,28 @@ void DriverOutputs::publishStaticTransforms() {
 void DriverOutputs::publishNavdata(const core::NavdataSample& sample) {
   // Dead reckoning integrates every packet, listened to or not, so that a late subscriber gets the right pose.
   if (!(sample.stamp > 0.0)) {
-    // ROS time has not started (use_sim_time before the first /clock): nothing can be stamped yet.
-    if (unstamped_++ % 1000 == 0) ROS_WARN("ardrone driver: ROS time is zero (no /clock yet?): navdata not published");
+    // ROS time has not started (use_sim_time before the first /clock): nothing can be stamped yet. Every launch on
+    // sim time starts so for a moment (the driver may hear the drone before the simulator's first /clock arrives),
+    // so only a wait longer than kClockGrace of wall time is a problem worth a warning: /clock is not coming.
+    const double now = steadySeconds();
+    if (unstamped_++ == 0) unstamped_since_ = now;
+    const double waited = now - unstamped_since_;
+    if (waited > kClockGrace && (unstamped_reported_ < 0.0 || now - unstamped_reported_ >= kClockReportPeriod)) {
+      unstamped_reported_ = now;
+      ROS_WARN("ardrone driver: ROS time is still zero %.1f s (wall) after the first navdata: /use_sim_time is set "
+               "but nothing publishes /clock? %llu navdata packets not published so far",
+               waited, static_cast<unsigned long long>(unstamped_));
+    }
     return;
+  }
+  if (unstamped_ > 0) {
+    if (unstamped_reported_ >= 0.0) {
+      ROS_INFO("ardrone driver: ROS time started %.1f s (wall) after the first navdata; %llu navdata packets were "
+               "not published before it", steadySeconds() - unstamped_since_,
+               static_cast<unsigned long long>(unstamped_));
+    }
+    unstamped_ = 0;
+    unstamped_reported_ = -1.0;
   }
   const core::DeadReckoningOutput dr =
       core::deadReckonNavdata(dead_reckoning_, core::deadReckoningInput(*sample.packet, sample.stamp));

@@ -71,7 +71,11 @@ class DriverOutputs {
   std::uint64_t state_key_ = 0;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_;
   std::uint64_t mag_missing_ = 0;
+  // Navdata that came while ROS time was still zero (use_sim_time before the first /clock): how many, since when
+  // (steady clock), and whether that was reported. A launch under sim time always starts so for a moment.
   std::uint64_t unstamped_ = 0;
+  double unstamped_since_ = 0.0;
+  double unstamped_reported_ = -1.0;
 
   // Video thread.
   image_transport::ImageTransport image_transport_;
