@@ -4,8 +4,8 @@
 A user's clone has no project-wide notes next to it and no build machine's home directories, so every tracked text
 file (`git ls-files`) is checked for:
 
-  * a path into a `shared/` folder (`shared/docs/...`, `../shared/...`): the notes outside the repository. Names
-    like `shared_ptr`, `std::shared_`, "shared library" are not paths and do not count;
+  * a path into a `shared/` folder (`shared/docs/...`, `../shared/...`, `./shared/...`): the notes outside the
+    repository. Names like `shared_ptr`, `std::shared_`, "shared library" are not paths and do not count;
   * an absolute path under a machine's own folders: /work, /home, /root, /Users, /mnt, /media, /scratch;
   * in documentation (Markdown), an absolute path under /tmp or /var/tmp: a reader's machine has nothing there
     (examples write under out/ instead). Scripts and tests may use /tmp as scratch space.
@@ -28,7 +28,7 @@ import sys
 # A path starts at the beginning of a token: the start of the line, blanks, quotes, brackets, '=' or ','.
 TOKEN_START = r"(?:(?<=^)|(?<=[\s`'\"(\[<=,]))"
 
-SHARED = re.compile(TOKEN_START + r"(?:\.\./)*shared/")
+SHARED = re.compile(TOKEN_START + r"(?:\.{1,2}/)*shared/")
 MACHINE = re.compile(TOKEN_START + r"(?:~?/)(?:work|home|root|Users|mnt|media|scratch)(?=/|\b)")
 SCRATCH = re.compile(TOKEN_START + r"/(?:var/)?tmp(?=/|\b)")
 DOCS_PAGE = re.compile(TOKEN_START + r"(docs/[A-Za-z0-9_.-]+\.md)\b")
@@ -42,6 +42,7 @@ SELF_CHECK = [
     ("see `shared/docs/method.md` §6", True, ["shared"]),
     ("(shared/docs/ros-on-debian.md, pitfall 1)", False, ["shared"]),
     ("cp ../shared/docs/x .", False, ["shared"]),
+    ("less ./shared/docs/method.md", True, ["shared"]),
     ("Wire format: `/work/shared/docs/ardrone2-protocol.md`.", True, ["machine"]),
     ("log in /home/user/.ros/log", False, ["machine"]),
     ("cd /root/ardrone_nav", False, ["machine"]),
