@@ -472,66 +472,9 @@ PoseResult Tracker::solvePose(const std::vector<Found>& found, const Eigen::Isom
   return optimisePose(obs, T, config_.readout_time > 0.0 ? velocity : Vector6d(Vector6d::Zero()), c);
 }
 
-bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d T, bool force_coarse,
-                       TrackResult& result) {
-  const double focal = camera_.focal();
-  std::vector<Candidate> candidates;
-  std::vector<Found> found;
-  auto t0 = Clock::now();
-  project(frame, map, T, velocity_, candidates);
-  result.timings.project = msSince(t0);
-  if (candidates.size() < static_cast<std::size_t>(config_.min_inliers)) return false;
-
-  // The coarse stage when the motion since the last frame is large (or tracking is shaky): few points at the
-  // coarse levels with a wide radius.
-  double motion_px = 0.0;
-  if (have_pose_) {
-    const Eigen::Isometry3d delta = T * last_pose_.inverse();
-    motion_px = (logSO3(delta.linear()).norm() + delta.translation().norm() / std::max(0.1, result.mean_depth > 0 ? result.mean_depth : 1.0)) * focal;
-  }
-  if (force_coarse || !have_pose_ || motion_px > config_.coarse_motion_px) {
-    t0 = Clock::now();
-    // Any point can be searched coarsely: its template is taken from as many levels up in its source keyframe
-    // as the search goes up in the frame (a larger, blurrier patch at the same scale).
-    std::vector<Candidate> coarse;
-    for (Candidate c : candidates) {
-      const int up = std::max(0, config_.coarse_min_level - c.level);
-      if (c.source_level + up >= kPyramidLevels) continue;
-      c.level += up;
-      c.source_level += up;
-      coarse.push_back(c);
-    }
-    std::sort(coarse.begin(), coarse.end(), [&](const Candidate& a, const Candidate& b) {
-      return mix(static_cast<std::uint32_t>(a.point->id), frame_counter_) <
-             mix(static_cast<std::uint32_t>(b.point->id), frame_counter_);
-    });
-    if (static_cast<int>(coarse.size()) > config_.coarse_points) coarse.resize(static_cast<std::size_t>(config_.coarse_points));
-    if (coarse.size() >= 10) {
-      result.coarse_stage = true;
-      result.coarse_searched = search(frame, map, coarse, config_.coarse_radius, found, false, false);
-      result.coarse_found = static_cast<int>(found.size());
-      if (found.size() >= 8) {
-        const PoseResult coarse_pose = solvePose(found, T, velocity_);
-        if (coarse_pose.ok && coarse_pose.inliers >= 6) {
-          T = coarse_pose.camera_from_world;
-          project(frame, map, T, velocity_, candidates);
-        }
-      }
-    }
-    result.timings.coarse = msSince(t0);
-  }
-
-  // The fine stage: up to max_points, spread over the map deterministically.
-  t0 = Clock::now();
-  if (static_cast<int>(candidates.size()) > config_.max_points) {
-    std::nth_element(candidates.begin(), candidates.begin() + config_.max_points, candidates.end(),
-                     [&](const Candidate& a, const Candidate& b) {
-                       return mix(static_cast<std::uint32_t>(a.point->id), frame_counter_) <
-                              mix(static_cast<std::uint32_t>(b.point->id), frame_counter_);
-                     });
-    candidates.resize(static_cast<std::size_t>(config_.max_points));
-  }
-  const double radius = result.coarse_stage ? config_.fine_radius : config_.fine_radius_no_coarse;
+Tracker::FineResult Tracker::fineStage(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d T,
+                                       std::vector<Candidate> candidates, double radius, bool record) {
+  FineResult out;
   // A first pass corrects the prior for the rest: a share of the points, searched one level up (corners within a
   // radius twice as wide in level-0 pixels, templates from one level up in their keyframes), then a quick pose.
   // The fine pass then starts within a fraction of a pixel: direct alignment at level 0 needs that (its basin is
@@ -546,40 +489,111 @@ bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isomet
       c.source_level += up;
       first.push_back(c);
     }
-    search(frame, map, first, config_.fine_radius_no_coarse, found, true, false);
-    if (found.size() >= 20) {
-      const PoseResult early = solvePose(found, T, velocity_, 4);
+    search(frame, map, first, config_.fine_radius_no_coarse, out.found, true, false);
+    if (out.found.size() >= 20) {
+      const PoseResult early = solvePose(out.found, T, velocity_, 4);
       if (early.ok && early.inliers >= 15) {
         T = early.camera_from_world;
         reproject(T, velocity_, frame.height(), candidates);
       }
     }
   }
-  result.searched = search(frame, map, candidates, radius, found, true, true);
-  result.found = static_cast<int>(found.size());
-  result.timings.search = msSince(t0);
-
-  t0 = Clock::now();
-  if (result.found < config_.min_inliers) {
-    result.timings.pose = msSince(t0);
-    return false;
-  }
-  PoseResult pose = solvePose(found, T, velocity_);
-  if (pose.ok && config_.readout_time > 0.0 && have_pose_) {
+  out.searched = search(frame, map, candidates, radius, out.found, true, record);
+  if (static_cast<int>(out.found.size()) < config_.min_inliers) return out;
+  out.pose = solvePose(out.found, T, velocity_);
+  if (out.pose.ok && config_.readout_time > 0.0 && have_pose_) {
     // The rolling-shutter model needs the motion at this frame: once the pose is known, take the velocity it
     // implies and solve again.
     const double dt = frame.time() - last_time_;
     if (dt > 1e-3 && dt < 0.5) {
-      const Vector6d v = logSE3(pose.camera_from_world * last_pose_.inverse()) / dt;
-      const PoseResult again = solvePose(found, pose.camera_from_world, v, 4);
+      const Vector6d v = logSE3(out.pose.camera_from_world * last_pose_.inverse()) / dt;
+      const PoseResult again = solvePose(out.found, out.pose.camera_from_world, v, 4);
       if (again.ok) {
-        pose = again;
-        velocity_ = v;
+        out.pose = again;
+        out.velocity = v;
+        out.has_velocity = true;
       }
     }
   }
-  result.timings.pose = msSince(t0);
-  if (!pose.ok) return false;
+  return out;
+}
+
+bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d T, bool force_coarse,
+                       TrackResult& result) {
+  const double focal = camera_.focal();
+  std::vector<Candidate> candidates;
+  auto t0 = Clock::now();
+  project(frame, map, T, velocity_, candidates);
+  result.timings.project = msSince(t0);
+  if (candidates.size() < static_cast<std::size_t>(config_.min_inliers)) return false;
+  // The fine stage's points: up to max_points, spread over the map deterministically.
+  const auto spread = [&](const Candidate& a, const Candidate& b) {
+    return mix(static_cast<std::uint32_t>(a.point->id), frame_counter_) <
+           mix(static_cast<std::uint32_t>(b.point->id), frame_counter_);
+  };
+  if (static_cast<int>(candidates.size()) > config_.max_points) {
+    std::nth_element(candidates.begin(), candidates.begin() + config_.max_points, candidates.end(), spread);
+    candidates.resize(static_cast<std::size_t>(config_.max_points));
+  }
+
+  // The coarse stage when the motion since the last frame is large (or tracking is shaky): few points at the
+  // coarse levels with a wide radius.
+  const Eigen::Isometry3d prior = T;
+  double motion_px = 0.0;
+  if (have_pose_) {
+    const Eigen::Isometry3d delta = T * last_pose_.inverse();
+    motion_px = (logSO3(delta.linear()).norm() + delta.translation().norm() / std::max(0.1, last_mean_depth_)) * focal;
+  }
+  std::vector<Candidate> fine = candidates;
+  if (force_coarse || !have_pose_ || motion_px > config_.coarse_motion_px) {
+    t0 = Clock::now();
+    // Any point can be searched coarsely: its template is taken from as many levels up in its source keyframe
+    // as the search goes up in the frame (a larger, blurrier patch at the same scale).
+    std::vector<Candidate> coarse;
+    for (Candidate c : candidates) {
+      const int up = std::max(0, config_.coarse_min_level - c.level);
+      if (c.source_level + up >= kPyramidLevels) continue;
+      c.level += up;
+      c.source_level += up;
+      coarse.push_back(c);
+    }
+    std::sort(coarse.begin(), coarse.end(), spread);
+    if (static_cast<int>(coarse.size()) > config_.coarse_points) coarse.resize(static_cast<std::size_t>(config_.coarse_points));
+    if (coarse.size() >= 10) {
+      std::vector<Found> found;
+      result.coarse_stage = true;
+      result.coarse_searched = search(frame, map, coarse, config_.coarse_radius, found, true, false);
+      result.coarse_found = static_cast<int>(found.size());
+      if (found.size() >= 10) {
+        const PoseResult coarse_pose = solvePose(found, T, velocity_);
+        if (coarse_pose.ok && coarse_pose.inliers >= 8) {
+          T = coarse_pose.camera_from_world;
+          reproject(T, velocity_, frame.height(), fine);
+        }
+      }
+    }
+    result.timings.coarse = msSince(t0);
+  }
+
+  t0 = Clock::now();
+  const double radius = result.coarse_stage ? config_.fine_radius : config_.fine_radius_no_coarse;
+  FineResult best = fineStage(frame, map, T, fine, radius, true);
+  // A coarse stage that found few points can also mislead: when the fine stage then does badly, it tries again
+  // from the prior itself and keeps the better outcome.
+  const auto inlierShare = [](const FineResult& f) {
+    return f.searched > 0 && f.pose.ok ? double(f.pose.inliers) / double(f.searched) : 0.0;
+  };
+  if (result.coarse_stage && inlierShare(best) < config_.good_share) {
+    FineResult again = fineStage(frame, map, prior, candidates, config_.fine_radius_no_coarse, false);
+    if (inlierShare(again) > inlierShare(best)) best = std::move(again);
+  }
+  result.searched = best.searched;
+  result.found = static_cast<int>(best.found.size());
+  result.timings.search = msSince(t0);  // the fine stage's search and pose together
+  if (!best.pose.ok || result.found < config_.min_inliers) return false;
+  PoseResult& pose = best.pose;
+  if (best.has_velocity) velocity_ = best.velocity;
+  const std::vector<Found>& found = best.found;
   result.inliers = pose.inliers;
   for (std::size_t i = 0; i < found.size(); ++i)
     if (pose.weights[i] > 0.1) ++statistics_[found[i].point->id].found;
@@ -601,6 +615,7 @@ bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isomet
   if (!depths.empty()) {
     std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
     result.mean_depth = depths[depths.size() / 2];
+    last_mean_depth_ = result.mean_depth;
   }
   // The motion model.
   if (have_pose_ && config_.readout_time == 0.0) {

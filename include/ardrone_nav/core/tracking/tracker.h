@@ -195,6 +195,14 @@ class Tracker {
     int level = 0;
   };
 
+  struct FineResult {
+    std::vector<Found> found;
+    int searched = 0;
+    PoseResult pose;
+    bool has_velocity = false;
+    Vector6d velocity = Vector6d::Zero();  ///< the motion the rolling-shutter pass measured
+  };
+
   TrackResult trackFrame(const std::shared_ptr<const Frame>& frame, const TrackInput& input);
   void initialiseStep(const std::shared_ptr<const Frame>& frame, const TrackInput& input, TrackResult& result);
   bool trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d prior, bool force_coarse,
@@ -206,6 +214,9 @@ class Tracker {
   /// Searches the candidates' patches; @p record counts them in the point statistics sent to the mapper.
   int search(const Frame& frame, const MapSnapshot& map, std::vector<Candidate>& candidates, double radius,
              std::vector<Found>& found, bool fallback_refine, bool record);
+  /// The fine stage from pose @p T: a first pass one level up, then every candidate, then the pose.
+  FineResult fineStage(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d T,
+                       std::vector<Candidate> candidates, double radius, bool record);
   PoseResult solvePose(const std::vector<Found>& found, const Eigen::Isometry3d& T, const Vector6d& velocity,
                        int iterations = 0) const;
   const WarpedPatch* patchFor(const MapSnapshot& map, const Candidate& c);
@@ -229,6 +240,7 @@ class Tracker {
   bool have_pose_ = false;
   Eigen::Isometry3d last_pose_ = Eigen::Isometry3d::Identity();  ///< camera_from_world of the last tracked frame
   double last_time_ = 0.0;
+  double last_mean_depth_ = 1.0;
   Vector6d velocity_ = Vector6d::Zero();  ///< left twist of camera_from_world per second
   bool have_prior_ = false;
   Eigen::Isometry3d last_prior_ = Eigen::Isometry3d::Identity();
