@@ -247,7 +247,8 @@ int Initializer::track(const std::shared_ptr<const Frame>& frame) {
   return static_cast<int>(alive_ids_.size());
 }
 
-InitResult Initializer::attempt() {
+InitResult Initializer::attempt(double min_parallax_deg) {
+  const double parallax_needed = min_parallax_deg > 0.0 ? min_parallax_deg : config_.min_parallax_deg;
   InitResult out;
   std::ostringstream msg;
   const auto fail = [&](InitReason reason) {
@@ -442,9 +443,9 @@ InitResult Initializer::attempt() {
         << " triangulate " << rec.good << " and " << second_good << " points";
     return fail(InitReason::Ambiguous);
   }
-  if (rec.parallax_deg < config_.min_parallax_deg) {
+  if (rec.parallax_deg < parallax_needed) {
     msg << "too little parallax: the " << config_.min_points << "th best of " << rec.good << " points has "
-        << rec.parallax_deg << " deg (need " << config_.min_parallax_deg << ")";
+        << rec.parallax_deg << " deg (need " << parallax_needed << ")";
     return fail(InitReason::TooLittleParallax);
   }
 
@@ -453,7 +454,7 @@ InitResult Initializer::attempt() {
   Eigen::Vector3d t10 = motions[static_cast<std::size_t>(best)].second;
   std::vector<double> depths;
   for (std::size_t i = 0; i < x0.size(); ++i)
-    if (rec.good_mask[i] && rec.parallax[i] >= 0.3 * config_.min_parallax_deg) depths.push_back(rec.points[i].z());
+    if (rec.good_mask[i] && rec.parallax[i] >= 0.3 * parallax_needed) depths.push_back(rec.points[i].z());
   const double scale = 1.0 / median(depths);
   const Eigen::Vector3d forward = gravity_from_camera_ * Eigen::Vector3d::UnitZ();
   const double yaw = std::hypot(forward.x(), forward.y()) > 1e-3 ? std::atan2(forward.y(), forward.x()) : 0.0;
@@ -465,7 +466,7 @@ InitResult Initializer::attempt() {
   second_from_first.translation() = t10 * scale;
   out.second_from_world = second_from_first * out.first_from_world;
   for (std::size_t i = 0; i < x0.size(); ++i) {
-    if (!rec.good_mask[i] || rec.parallax[i] < 0.3 * config_.min_parallax_deg) continue;
+    if (!rec.good_mask[i] || rec.parallax[i] < 0.3 * parallax_needed) continue;
     InitialPoint p;
     p.position = world_from_first * (rec.points[i] * scale);
     p.pixel_first = start_pixels_[static_cast<std::size_t>(alive_ids_[i])];

@@ -73,7 +73,12 @@ bool triangulateRays(const Eigen::Vector3d& ca, const Eigen::Vector3d& ra, const
 }  // namespace
 
 MapMaker::MapMaker(const Camera& camera, MapMakerConfig config)
-    : camera_(camera), config_(config), ba_(camera, config.ba) {
+    : camera_(camera), config_([&] {
+        // Synchronous mode promises a result independent of timing: no wall-clock limit on an adjustment.
+        if (config.synchronous) config.ba.max_seconds = 1e9;
+        return config;
+      }()),
+      ba_(camera, config_.ba) {
   snapshot_ = MapSnapshot::of(map_, 0);
   if (!config_.synchronous) thread_ = std::thread([this] { run(); });
 }
@@ -579,6 +584,7 @@ int MapMaker::addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget) {
       p.source_keyframe = kf.id;
       p.source_level = level;
       p.source_pixel = p0;
+      p.created_with = map_.next_keyframe_id - 1;
       map_.points.emplace(p.id, p);
       map_.addMeasurement(kf, Measurement{p.id, p0, xa, level});
       map_.addMeasurement(*map_.keyframe(other.id), Measurement{p.id, pb, xb, level_b});
@@ -671,6 +677,9 @@ void MapMaker::cullPoints() {
         double(p.found) < config_.cull_min_found_ratio * double(p.searched)) {
       bad.push_back(id);
     } else if (p.outlier_count >= 3 && p.observers.size() <= 2) {
+      bad.push_back(id);
+    } else if (config_.cull_recent && p.created_with >= 0 && p.observers.size() <= 2 &&
+               map_.next_keyframe_id - 1 >= p.created_with + 2) {
       bad.push_back(id);
     }
   }

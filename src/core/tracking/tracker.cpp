@@ -306,6 +306,8 @@ void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const Tr
     return;
   }
   const int alive = initializer_.track(frame);
+  if (initializer_.framesSinceStart() <= 1) init_disparity_.clear();
+  init_disparity_.push_back(initializer_.medianDisparity());
   if (alive < config_.init.min_trails) {
     InitResult why;
     why.reason = InitReason::TrailsLost;
@@ -318,7 +320,9 @@ void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const Tr
                   " frames after the first keyframe (last: " + last_init_message_ + ")";
     retry(why);
   } else if (initializer_.medianDisparity() >= config_.init.min_disparity_px) {
-    const InitResult a = initializer_.attempt();
+    const std::size_t n = init_disparity_.size();
+    const bool stalled = n > 10 && init_disparity_[n - 1] < 1.05 * init_disparity_[n - 11];
+    const InitResult a = initializer_.attempt(stalled ? config_.init.min_parallax_deg : config_.auto_init_parallax_deg);
     if (a.ok) {
       mapper_.initialise(a);
       map_pending_ = true;
@@ -436,14 +440,19 @@ int Tracker::search(const Frame& frame, const MapSnapshot& map, std::vector<Cand
     // Corners are searched on the coarser levels (and always in the coarse stage). At level 0 the fine stage
     // aligns the patch directly from the prediction, which the coarse stage or a smooth motion makes good to a
     // pixel or two: level-0 corners would cost half a frame and FAST does not fire on every point every frame.
+    // Acceptance scales with the template's contrast: a strongly textured patch under motion blur or H.264 keeps
+    // a large residual at the right place (the robust pose rejects what is still wrong).
+    const double variance = double(patch->zero_mean_sq) / kPatchPixels;
+    const double mse_limit = std::max(config_.max_refined_mse, config_.max_relative_mse * variance);
+    const int ssd_limit = std::max(config_.max_ssd, static_cast<int>(2.0 * config_.max_relative_mse * variance * kPatchPixels));
     if (c.level > 0 || !fallback_refine) {
-      if (searchCorners(*patch, frame.level(c.level), predicted, radius, config_.max_ssd, at, ssd)) {
-        ok = refineSubPixel(*patch, image, at, 10, mse) && mse < config_.max_refined_mse;
+      if (searchCorners(*patch, frame.level(c.level), predicted, radius, ssd_limit, at, ssd)) {
+        ok = refineSubPixel(*patch, image, at, 10, mse) && mse < mse_limit;
       }
     }
     if (!ok && fallback_refine) {
       at = predicted;
-      ok = refineSubPixel(*patch, image, at, 12, mse) && mse < config_.max_refined_mse &&
+      ok = refineSubPixel(*patch, image, at, 12, mse) && mse < mse_limit &&
            (at - predicted).squaredNorm() < radius * radius;
     }
     if (!ok) continue;

@@ -111,8 +111,9 @@ class Initializer {
   int framesSinceStart() const { return frames_; }
   /// Median trail length (px) at the last track().
   double medianDisparity() const { return median_disparity_; }
-  /// Tries to make a map from the first keyframe and the last tracked frame.
-  InitResult attempt();
+  /// Tries to make a map from the first keyframe and the last tracked frame. @p min_parallax_deg (when > 0)
+  /// replaces the configured parallax the map needs.
+  InitResult attempt(double min_parallax_deg = 0.0);
   const std::shared_ptr<const Frame>& first() const { return first_; }
 
  private:

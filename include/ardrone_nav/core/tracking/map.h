@@ -62,6 +62,7 @@ struct MapPoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, towards the source camera when created
   int source_keyframe = -1;                           ///< KeyFrame id its patch is taken from
+  int created_with = -1;          ///< id of the newest keyframe when the point was made (-1: loaded or initial)
   int source_level = 0;
   Eigen::Vector2d source_pixel = Eigen::Vector2d::Zero();  ///< patch centre, level-0 pixel of the source keyframe
   std::uint32_t version = 0;     ///< bumped when the source (patch) changes

@@ -45,6 +45,10 @@ struct MapMakerConfig {
   double min_new_point_parallax_deg = 1.0;
   int cull_min_searched = 20;        ///< a point is judged after this many searches by the tracker...
   double cull_min_found_ratio = 0.25;  ///< ...and removed when found in fewer of them
+  /// ORB-SLAM's culling of recent points: a point made with keyframe k and still measured by only its two
+  /// keyframes when keyframe k + 2 arrives was found by neither the tracker's keyframes nor the refinement: a
+  /// wrong match or a wrong depth, removed before it misleads the tracker.
+  bool cull_recent = true;
   double idle_cpu_share = 0.20;      ///< mapping's CPU share (of one core, averaged over 10 s) above which idle
                                      ///< work (global BA, refinement) waits
   int global_ba_iterations = 10;

@@ -53,6 +53,10 @@ enum class InitMode {
 
 struct TrackerConfig {
   InitMode init_mode = InitMode::Automatic;
+  /// Automatic mode waits for this much parallax (deg), which makes a better first map than the 1 deg an
+  /// explicit finishInit accepts; it settles for init.min_parallax_deg once the motion has stalled (the trails
+  /// grew by less than 5 % over the last 10 frames).
+  double auto_init_parallax_deg = 2.0;
   FrameConfig frame;
   InitializerConfig init;
   MapMakerConfig mapping;
@@ -71,7 +75,8 @@ struct TrackerConfig {
   double fine_radius_no_coarse = 6.0;  ///< ...or without it
   int fine_first_pass = 150;      ///< points of the fine stage's first pass (one level up), which corrects the prior
   int max_ssd = 64 * 20 * 20;     ///< zero-mean SSD to accept a corner (8x8 patch, 20 grey levels RMS)
-  double max_refined_mse = 14.0 * 14.0;  ///< after sub-pixel refinement, per pixel
+  double max_refined_mse = 14.0 * 14.0;  ///< after sub-pixel refinement, per pixel...
+  double max_relative_mse = 0.3;  ///< ...or this share of the template's variance, if larger
   double velocity_decay = 0.9;    ///< constant-velocity prior decay per frame (PTAM)
 
   double good_share = 0.30;       ///< inliers / searched for GOOD (PTAM: 0.3)
@@ -79,10 +84,10 @@ struct TrackerConfig {
   int min_inliers = 20;           ///< fewer inliers: a lost frame
   int lost_frames = 3;            ///< consecutive lost frames before the state is LOST
 
-  double keyframe_min_interval = 0.5;   ///< s (tum_ardrone: 0.5 s)
+  double keyframe_min_interval = 0.25;  ///< s (tum_ardrone: 0.5 s; shorter is measurably better here)
   /// s: the shorter interval allowed when the view changes fast (a turn), where waiting would run out of map
   double keyframe_min_interval_view_change = 0.15;
-  double keyframe_distance = 0.075;     ///< x the median scene depth (tum_ardrone's 0.075)
+  double keyframe_distance = 0.05;   ///< x the median scene depth (tum_ardrone: 0.075)
   double keyframe_metric_distance = 0.4;  ///< m, once the metric scale is known (tum_ardrone)
   double keyframe_view_change = 0.6;    ///< a keyframe when inliers fall below this share of the last keyframe's
   int statistics_every = 15;            ///< frames between point statistics sent to the mapper
@@ -256,6 +261,7 @@ class Tracker {
   std::vector<double> last_weights_;
   std::unordered_map<int, PointStatistic> statistics_;
   int frames_since_statistics_ = 0;
+  std::vector<double> init_disparity_;  ///< automatic mode: median trail length per frame since the first keyframe
   InitReason last_init_reason_ = InitReason::None;
   std::string last_init_message_;
   TrackerCounters counters_;
