@@ -116,10 +116,13 @@ ardrone_nav_build() {
   mkdir -p "$ARDRONE_NAV_WS/devel/lib/python3/dist-packages"
   local jobs start=$SECONDS
   jobs=$(nproc 2>/dev/null || echo 2)
-  if ! (cd "$ARDRONE_NAV_WS" && catkin_make -j"$jobs" "${targets[@]}" \
+  # The build's status, not the progress filter's: PIPESTATUS, so that a caller without pipefail sees a failure.
+  (cd "$ARDRONE_NAV_WS" && catkin_make -j"$jobs" "${targets[@]}" \
       -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \
       -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON -DARDRONE_NAV_WERROR=ON) 2>&1 \
-      | _ardrone_nav_build_progress "$ARDRONE_NAV_WS/build.log" "${targets[@]}"; then
+      | _ardrone_nav_build_progress "$ARDRONE_NAV_WS/build.log" "${targets[@]}"
+  local status=${PIPESTATUS[0]}
+  if [ "$status" -ne 0 ]; then
     tail -n 60 "$ARDRONE_NAV_WS/build.log"
     echo "build failed after $(ardrone_nav_duration $((SECONDS - start))); the whole log is $ARDRONE_NAV_WS/build.log" >&2
     return 1

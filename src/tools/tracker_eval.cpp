@@ -322,6 +322,7 @@ int main(int argc, char** argv) {
     j.key("ate").beginObject();
     j.member("pairs", ate->pairs).member("scale", ate->scale).member("rmse", ate->rmse).member("mean", ate->mean);
     j.member("median", ate->median).member("max", ate->max);
+    j.member("rotation_from_orientations", ate->rotation_from_orientations);
     j.endObject();
   } else if (!ate_error.empty()) {
     j.member("ate_error", ate_error);
@@ -339,8 +340,9 @@ int main(int argc, char** argv) {
               run.map_points, sequences::quantile(found, 0.5), sequences::quantile(searched, 0.5),
               sequences::quantile(ms, 0.5), sequences::quantile(ms, 0.95), sequences::quantile(ms, 0.99));
   if (ate) {
-    std::printf("tracker_eval: ATE (Sim(3)) %.2f mm RMSE over %zu poses (max %.2f mm, scale %.4f)\n", ate->rmse * 1e3,
-                ate->pairs, ate->max * 1e3, ate->scale);
+    std::printf("tracker_eval: ATE (Sim(3)) %.2f mm RMSE over %zu poses (max %.2f mm, scale %.4f)%s\n",
+                ate->rmse * 1e3, ate->pairs, ate->max * 1e3, ate->scale,
+                ate->rotation_from_orientations ? " (positions on a line: rotation aligned by the orientations)" : "");
   } else if (!ate_error.empty()) {
     std::printf("tracker_eval: no ATE: %s\n", ate_error.c_str());
   }

@@ -105,10 +105,38 @@ Result<AteResult, EvaluationError> absoluteTrajectoryError(const std::vector<Pos
   }
   if (!est.allFinite() || !gt.allFinite()) return EvaluationError{"a position is not finite"};
   Similarity s;
+  bool from_orientations = false;
   if (alignment != AlignmentKind::kNone) {
     auto fit = umeyama(est, gt, alignment == AlignmentKind::kSim3);
-    if (!fit) return EvaluationError{"cannot align the trajectories: " + fit.error().message};
-    s = fit.value();
+    if (fit) {
+      s = fit.value();
+    } else {
+      // Positions on a line (Castle-simu's camera moves on one) leave the rotation about the line free: take the
+      // rotation from the poses' orientations instead (the chordal mean of R_gt R_est^T), then scale and
+      // translation from the positions by least squares.
+      Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+      for (const PosePair& p : pairs) M += p.ground_truth.linear() * p.estimate.linear().transpose();
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+      if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0.0) D(2, 2) = -1.0;
+      const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
+      const Eigen::Vector3d mu_x = est.rowwise().mean(), mu_y = gt.rowwise().mean();
+      const Eigen::Matrix3Xd x = est.colwise() - mu_x, y = gt.colwise() - mu_y;
+      const double var_x = x.squaredNorm();
+      double scale = 1.0;
+      if (alignment == AlignmentKind::kSim3) {
+        if (!(var_x > 0.0)) return EvaluationError{"cannot align the trajectories: " + fit.error().message};
+        scale = (y.cwiseProduct(R * x)).sum() / var_x;
+      }
+      if (!(scale > 0.0) || !std::isfinite(scale) || !R.allFinite()) {
+        return EvaluationError{"cannot align the trajectories: " + fit.error().message +
+                               ", and the orientations give no alignment either"};
+      }
+      s.scale = scale;
+      s.transform.linear() = R;
+      s.transform.translation() = mu_y - scale * R * mu_x;
+      from_orientations = true;
+    }
   }
   std::vector<double> errors(pairs.size());
   double sum = 0.0, sum_sq = 0.0;
@@ -119,6 +147,7 @@ Result<AteResult, EvaluationError> absoluteTrajectoryError(const std::vector<Pos
     sum_sq += errors[i] * errors[i];
   }
   AteResult r;
+  r.rotation_from_orientations = from_orientations;
   r.pairs = pairs.size();
   r.scale = s.scale;
   r.alignment = s.transform;

@@ -466,7 +466,7 @@ int Tracker::search(const Frame& frame, const MapSnapshot& map, std::vector<Cand
 }
 
 PoseResult Tracker::solvePose(const std::vector<Found>& found, const Eigen::Isometry3d& T,
-                              const Vector6d& velocity, int iterations) const {
+                              const Vector6d& velocity, int iterations, double rate_sigma) const {
   std::vector<PoseObservation> obs(found.size());
   const double focal = camera_.focal();
   const int height = camera_.height();
@@ -478,6 +478,7 @@ PoseResult Tracker::solvePose(const std::vector<Found>& found, const Eigen::Isom
   }
   PoseOptimizerConfig c = config_.pose;
   if (iterations > 0) c.iterations = iterations;
+  if (config_.readout_time > 0.0) c.angular_velocity_sigma = rate_sigma;
   return optimisePose(obs, T, config_.readout_time > 0.0 ? velocity : Vector6d(Vector6d::Zero()), c);
 }
 
@@ -509,20 +510,35 @@ Tracker::FineResult Tracker::fineStage(const Frame& frame, const MapSnapshot& ma
   }
   out.searched = search(frame, map, candidates, radius, out.found, true, record);
   if (static_cast<int>(out.found.size()) < config_.min_inliers) return out;
-  out.pose = solvePose(out.found, T, velocity_);
-  if (out.pose.ok && config_.readout_time > 0.0 && have_pose_) {
-    // The rolling-shutter model needs the motion at this frame: once the pose is known, take the velocity it
-    // implies and solve again.
-    const double dt = frame.time() - last_time_;
-    if (dt > 1e-3 && dt < 0.5) {
-      const Vector6d v = logSE3(out.pose.camera_from_world * last_pose_.inverse()) / dt;
-      const PoseResult again = solvePose(out.found, out.pose.camera_from_world, v, 4);
-      if (again.ok) {
-        out.pose = again;
-        out.velocity = v;
-        out.has_velocity = true;
-      }
+  if (config_.readout_time <= 0.0) {
+    out.pose = solvePose(out.found, T, velocity_);
+    return out;
+  }
+  // Under a rolling shutter the model needs the camera's motion at this frame. With a motion model it is the
+  // motion since the last frame, measured once the pose is known, then the pose solved again with it (estimating
+  // the rate of turn from the frame's own skew instead was measured worse: 2-3x the ATE on the rendered flights).
+  // Without one (right after a relocalisation or a new map) the skew is all there is: the rate of turn is
+  // estimated with the pose, loosely held to the prior's.
+  const double dt = frame.time() - last_time_;
+  const bool known = have_pose_ && dt > 1e-3 && dt < 0.5;
+  if (!known) {
+    Vector6d v = velocity_;
+    v.head<3>().setZero();
+    out.pose = solvePose(out.found, T, v, 0, config_.rate_sigma_unknown);
+    if (out.pose.ok) {
+      out.velocity = out.pose.velocity;
+      out.has_velocity = true;
     }
+    return out;
+  }
+  out.pose = solvePose(out.found, T, velocity_);
+  if (!out.pose.ok) return out;
+  const Vector6d v = logSE3(out.pose.camera_from_world * last_pose_.inverse()) / dt;
+  const PoseResult again = solvePose(out.found, out.pose.camera_from_world, v, 4);
+  if (again.ok) {
+    out.pose = again;
+    out.velocity = v;
+    out.has_velocity = true;
   }
   return out;
 }

@@ -100,6 +100,31 @@ TEST(Umeyama, DegenerateInputsAreErrors) {
   EXPECT_FALSE(umeyama(spread, three, true).ok());  // sizes differ
 }
 
+TEST(Ate, ATrajectoryOnALineIsAlignedByItsOrientations) {
+  // Castle-simu's case: positions on a line, orientations turning. Umeyama alone cannot fix the rotation about the
+  // line; the orientations can, and the known similarity comes back.
+  Trajectory gt;
+  for (int i = 0; i < 40; ++i) {
+    StampedPose p;
+    p.time = i / 30.0;
+    p.pose = transform(Eigen::Vector3d(0.3, -0.2, 0.9), 0.02 * i, Eigen::Vector3d(0.01 * i, 0.02 * i, -0.005 * i));
+    gt.push_back(p);
+  }
+  Similarity s;
+  s.scale = 2.5;
+  s.transform = transform(Eigen::Vector3d(1, 2, 3), 0.7, Eigen::Vector3d(0.3, -1.0, 0.2));
+  const Trajectory est = transformed(gt, s, 0.0, 5);
+  const auto r = absoluteTrajectoryError(est, gt);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r.value().rotation_from_orientations);
+  EXPECT_LT(r.value().rmse, 1e-9);
+  EXPECT_NEAR(r.value().scale, s.scale, 1e-9);
+  // A trajectory that is not a line keeps Umeyama's rotation.
+  const auto spread = absoluteTrajectoryError(transformed(groundTruth(100), s, 0.0, 5), groundTruth(100));
+  ASSERT_TRUE(spread.ok());
+  EXPECT_FALSE(spread.value().rotation_from_orientations);
+}
+
 TEST(Ate, RecoversASimilarityFromANoisyMonocularEstimate) {
   const Trajectory gt = groundTruth(600);
   Similarity s;

@@ -81,6 +81,9 @@ struct AteResult {
   double scale = 1.0;     ///< the alignment's scale (1 unless Sim(3))
   double rmse = 0.0, mean = 0.0, median = 0.0, max = 0.0;  ///< m, translations after alignment
   Eigen::Isometry3d alignment = Eigen::Isometry3d::Identity();  ///< R, t of ground truth <- estimate
+  /// The positions lie on a line, which leaves Umeyama's rotation free: the rotation came from the poses'
+  /// orientations (scale and translation still from the positions).
+  bool rotation_from_orientations = false;
 };
 
 /// Options of absoluteTrajectoryError().

@@ -10,7 +10,8 @@
  * Rolling shutter: a feature found in row v was exposed at the frame's time plus `row_time` (the caller computes
  * it from the row and the readout time); the camera pose at that moment is exp(row_time * velocity) T, with T the
  * pose at the frame's time (the one optimised) and `velocity` the camera's left twist per second from the motion
- * prior, held fixed.
+ * prior. Its translation part is held; its rotation part is held too, or estimated with the pose (the skew of a
+ * rolling shutter makes the rate observable within one frame), with the prior's rate as a weak prior.
  */
 #pragma once
 
@@ -37,6 +38,9 @@ struct PoseOptimizerConfig {
   /// Tukey's constant is 4.6851 times the robust scale; the scale (in units of each observation's sigma) never
   /// drops below this, so that a near-perfect fit does not reject its own good points.
   double min_scale = 1.0;
+  /// rad/s: > 0 estimates the camera's angular velocity with the pose, from the rolling shutter's skew, with
+  /// the given velocity's rate as a prior of this sigma (a global shutter makes it unobservable: leave it 0).
+  double angular_velocity_sigma = 0.0;
   double convergence = 1e-6;  ///< stop when the update's norm (m, rad) falls below this
 };
 
@@ -46,6 +50,8 @@ struct PoseResult {
   /// Covariance of a left perturbation of camera_from_world (translation, rotation), including the residuals'
   /// robust scale.
   Matrix6d covariance = Matrix6d::Identity();
+  /// The velocity used: the given one, its rotational part estimated when angular_velocity_sigma > 0.
+  Vector6d velocity = Vector6d::Zero();
   std::vector<double> weights;  ///< final Tukey weight per observation (0 = outlier)
   int inliers = 0;              ///< observations with weight > 0.1
   double scale = 1.0;           ///< robust residual scale in units of sigma

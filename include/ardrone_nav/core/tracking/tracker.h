@@ -65,6 +65,9 @@ struct TrackerConfig {
   /// s, rolling-shutter readout of the camera, first to last row (0: global shutter). The AR.Drone 2.0's front
   /// camera: ~0.040 s.
   double readout_time = 0.0;
+  /// rad/s: under a rolling shutter and without a motion model (after a relocalisation or a new map) the frame's
+  /// rate of turn is estimated with its pose from the rows' skew, with the last rate as a prior of this sigma.
+  double rate_sigma_unknown = 5.0;
 
   int max_points = 1100;          ///< points searched in the fine stage
   int coarse_points = 60;         ///< points searched in the coarse stage
@@ -223,7 +226,7 @@ class Tracker {
   FineResult fineStage(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d T,
                        std::vector<Candidate> candidates, double radius, bool record);
   PoseResult solvePose(const std::vector<Found>& found, const Eigen::Isometry3d& T, const Vector6d& velocity,
-                       int iterations = 0) const;
+                       int iterations = 0, double rate_sigma = 0.0) const;
   const WarpedPatch* patchFor(const MapSnapshot& map, const Candidate& c);
   void maybeAddKeyFrame(const std::shared_ptr<const Frame>& frame, const MapSnapshot& map, const TrackInput& input,
                         TrackResult& result);
