@@ -1,5 +1,6 @@
 #include "ardrone_nav/core/tracking/initializer.h"
 
+#include "ardrone_nav/core/tracking/pose_optimizer.h"
 #include "ardrone_nav/core/tracking/se3.h"
 
 #include <algorithm>
@@ -171,6 +172,7 @@ Initializer::~Initializer() = default;
 void Initializer::reset() {
   first_.reset();
   last_.reset();
+  previous_pixels_.clear();
   start_pixels_.clear();
   alive_ids_.clear();
   alive_pixels_.clear();
@@ -228,6 +230,11 @@ int Initializer::track(const std::shared_ptr<const Frame>& frame) {
     alive_pixels_.clear();
     return 0;
   }
+  // The frame before keeps its trails: the second keyframe's velocity comes from them (rolling shutter).
+  previous_time_ = last_ ? last_->time() : 0.0;
+  previous_pixels_.assign(start_pixels_.size(), Eigen::Vector2d(-1.0, -1.0));
+  for (std::size_t i = 0; i < alive_ids_.size(); ++i)
+    previous_pixels_[static_cast<std::size_t>(alive_ids_[i])] = alive_pixels_[i];
   last_ = frame;
   ++frames_;
   const std::vector<cv::Point2f> points = klt_->getFeatures();
@@ -249,6 +256,7 @@ int Initializer::track(const std::shared_ptr<const Frame>& frame) {
 
 InitResult Initializer::attempt(double min_parallax_deg) {
   const double parallax_needed = min_parallax_deg > 0.0 ? min_parallax_deg : config_.min_parallax_deg;
+  const double point_parallax_share = 0.3;  // points with less parallax than this share of the needed are left out
   InitResult out;
   std::ostringstream msg;
   const auto fail = [&](InitReason reason) {
@@ -454,7 +462,7 @@ InitResult Initializer::attempt(double min_parallax_deg) {
   Eigen::Vector3d t10 = motions[static_cast<std::size_t>(best)].second;
   std::vector<double> depths;
   for (std::size_t i = 0; i < x0.size(); ++i)
-    if (rec.good_mask[i] && rec.parallax[i] >= 0.3 * parallax_needed) depths.push_back(rec.points[i].z());
+    if (rec.good_mask[i] && rec.parallax[i] >= point_parallax_share * parallax_needed) depths.push_back(rec.points[i].z());
   const double scale = 1.0 / median(depths);
   const Eigen::Vector3d forward = gravity_from_camera_ * Eigen::Vector3d::UnitZ();
   const double yaw = std::hypot(forward.x(), forward.y()) > 1e-3 ? std::atan2(forward.y(), forward.x()) : 0.0;
@@ -466,13 +474,34 @@ InitResult Initializer::attempt(double min_parallax_deg) {
   second_from_first.translation() = t10 * scale;
   out.second_from_world = second_from_first * out.first_from_world;
   for (std::size_t i = 0; i < x0.size(); ++i) {
-    if (!rec.good_mask[i] || rec.parallax[i] < 0.3 * parallax_needed) continue;
+    if (!rec.good_mask[i] || rec.parallax[i] < point_parallax_share * parallax_needed) continue;
     InitialPoint p;
     p.position = world_from_first * (rec.points[i] * scale);
     p.pixel_first = start_pixels_[static_cast<std::size_t>(alive_ids_[i])];
     p.pixel_second = alive_pixels_[i];
     p.parallax_deg = rec.parallax[i];
     out.points.push_back(p);
+  }
+  // The second keyframe was taken while moving; under a rolling shutter its rows need that motion: the pose of the
+  // frame before it, from the same trails against the new points, gives it.
+  if (!previous_pixels_.empty() && last_ && last_->time() - previous_time_ > 1e-3) {
+    std::vector<PoseObservation> obs;
+    for (std::size_t i = 0; i < x0.size(); ++i) {
+      if (!rec.good_mask[i] || rec.parallax[i] < point_parallax_share * parallax_needed) continue;
+      const Eigen::Vector2d& px = previous_pixels_[static_cast<std::size_t>(alive_ids_[i])];
+      if (px.x() < 0.0) continue;
+      PoseObservation o;
+      o.point = world_from_first * (rec.points[i] * scale);
+      o.measured = camera_.pixelToNormalised(px);
+      o.sigma = 1.0 / camera_.focal();
+      obs.push_back(o);
+    }
+    const PoseResult previous = optimisePose(obs, out.second_from_world);
+    if (previous.ok && previous.inliers >= config_.min_points) {
+      out.second_velocity = logSE3(out.second_from_world * previous.camera_from_world.inverse()) /
+                            (last_->time() - previous_time_);
+      out.has_second_velocity = out.second_velocity.allFinite();
+    }
   }
   out.first = first_;
   out.second = last_;

@@ -295,6 +295,16 @@ void MapMaker::doInitialise(const InitResult& init) {
     map_.addMeasurement(a, ma);
     map_.addMeasurement(b, mb);
   }
+  // The second keyframe was taken while moving: its rolling shutter needs its velocity, measured by the
+  // initialiser from the frame before it, else the mean over the two keyframes' interval.
+  if (config_.ba.readout_time > 0.0) {
+    const double dt = b.time() - a.time();
+    if (init.has_second_velocity) {
+      b.velocity = init.second_velocity;
+    } else if (dt > 0.05) {
+      b.velocity = logSE3(b.camera_from_world * a.camera_from_world.inverse()) / dt;
+    }
+  }
   BundleAdjusterConfig ba_config = ba_.config();
   ba_config.max_iterations = 30;
   BundleAdjuster two_view(camera_, ba_config);
@@ -306,13 +316,7 @@ void MapMaker::doInitialise(const InitResult& init) {
     for (auto& [id, p] : map_.points) p.position *= s;
     b.camera_from_world.translation() *= s;
   }
-  a.velocity.setZero();
-  b.velocity.setZero();
-  // The second keyframe was taken while moving: its rolling shutter needs a velocity. The mean over the two
-  // keyframes' interval is what the trails tell (the tracker's own estimate replaces it in later keyframes).
-  const double dt = b.time() - a.time();
-  if (config_.ba.readout_time > 0.0 && dt > 0.05)
-    b.velocity = logSE3(b.camera_from_world * a.camera_from_world.inverse()) / dt;
+  b.velocity.head<3>() *= std::isfinite(s) && s > 0.0 ? s : 1.0;
   map_.updateMeanDepth(a);
   map_.updateMeanDepth(b);
   // Points on every level between the two views, both ways.

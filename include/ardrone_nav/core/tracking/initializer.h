@@ -25,6 +25,7 @@
 
 #include "ardrone_nav/core/tracking/camera.h"
 #include "ardrone_nav/core/tracking/frame.h"
+#include "ardrone_nav/core/tracking/se3.h"
 
 class vpKltOpencv;
 
@@ -86,6 +87,10 @@ struct InitResult {
   std::shared_ptr<const Frame> first, second;
   Eigen::Isometry3d first_from_world = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d second_from_world = Eigen::Isometry3d::Identity();
+  /// The camera's motion at the second keyframe (left twist of second_from_world per second), from the frame
+  /// before it, when it could be measured.
+  bool has_second_velocity = false;
+  Vector6d second_velocity = Vector6d::Zero();
   std::vector<InitialPoint> points;
 };
 
@@ -123,6 +128,8 @@ class Initializer {
   std::shared_ptr<const Frame> first_, last_;
   Eigen::Matrix3d gravity_from_camera_ = Eigen::Matrix3d::Identity();
   std::vector<Eigen::Vector2d> start_pixels_;  ///< by trail id
+  std::vector<Eigen::Vector2d> previous_pixels_;  ///< by trail id, in the frame before the last (x < 0: none)
+  double previous_time_ = 0.0;
   std::vector<int> alive_ids_;
   std::vector<Eigen::Vector2d> alive_pixels_;
   int frames_ = 0;
