@@ -100,6 +100,7 @@ Eigen::Vector3d triangulate(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, 
 struct Reconstruction {
   int good = 0;
   double parallax_deg = 0.0;  // of the min_points-th best point
+  double median_parallax_deg = 0.0;
   std::vector<Eigen::Vector3d> points;  // in the first camera, for every trail (valid where good_mask)
   std::vector<char> good_mask;
   std::vector<double> parallax;
@@ -135,6 +136,7 @@ Reconstruction reconstruct(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, c
   if (!parallaxes.empty()) {
     std::sort(parallaxes.begin(), parallaxes.end(), std::greater<double>());
     r.parallax_deg = parallaxes[std::min<std::size_t>(parallaxes.size() - 1, std::max(0, min_points - 1))];
+    r.median_parallax_deg = parallaxes[parallaxes.size() / 2];
   }
   return r;
 }
@@ -456,6 +458,14 @@ InitResult Initializer::attempt(double min_parallax_deg) {
         << rec.parallax_deg << " deg (need " << parallax_needed << ")";
     return fail(InitReason::TooLittleParallax);
   }
+  // ORB-SLAM's test looks at the best points only; when most of the scene is far (a wall across the room behind
+  // near floor points) the bulk can still have too little to fix the motion's direction, which then bends every
+  // later pose (measured: a median of 1.4 deg against 2.3 for the best gave 10x the ATE).
+  if (rec.median_parallax_deg < config_.median_parallax_share * parallax_needed) {
+    msg << "too little parallax: the median of " << rec.good << " points has " << rec.median_parallax_deg
+        << " deg (need " << config_.median_parallax_share * parallax_needed << ")";
+    return fail(InitReason::TooLittleParallax);
+  }
 
   // Accepted. Gravity: the world's z is up, its x the first camera's optical axis projected on the ground.
   const Eigen::Matrix3d& R10 = motions[static_cast<std::size_t>(best)].first;
@@ -508,7 +518,8 @@ InitResult Initializer::attempt(double min_parallax_deg) {
   out.ok = true;
   out.reason = InitReason::None;
   msg << (out.homography_chosen ? "homography" : "essential matrix") << " (S_H/(S_H+S_E) " << ratio << "): "
-      << out.points.size() << " points, parallax " << rec.parallax_deg << " deg";
+      << out.points.size() << " points, parallax " << rec.parallax_deg << " deg (median " << rec.median_parallax_deg
+      << ")";
   out.message = msg.str();
   return out;
 }

@@ -60,6 +60,7 @@ struct InitializerConfig {
   double homography_ratio = 0.45; ///< S_H / (S_H + S_E) above which the homography is chosen
   double min_parallax_deg = 1.0;  ///< parallax of the min_points-th best triangulated point
   int min_points = 50;            ///< points that must triangulate (with the parallax above)
+  double median_parallax_share = 0.75;  ///< the median point's parallax must reach this share of it
   double ambiguity_ratio = 0.75;  ///< the second-best decomposition must keep fewer than this share of the best's
   int max_frames = 300;           ///< frames after the first keyframe before starting over
   /// Pure rotation: the trails are explained by a rotation alone to within this (px, median)...
