@@ -189,6 +189,26 @@ if(CATKIN_ENABLE_TESTING)
   add_test(NAME doc_references
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/check_doc_references.py --source-dir ${PROJECT_SOURCE_DIR})
 
+  # The tracker's threads under ThreadSanitizer (test/tsan): the tracking module compiled a second time,
+  # instrumented, for that one test; the other modules and the libraries it uses are not instrumented.
+  get_target_property(_tracking_sources ardrone_nav_tracking SOURCES)
+  get_target_property(_tracking_links ardrone_nav_tracking LINK_LIBRARIES)
+  add_library(ardrone_nav_tracking_tsan STATIC EXCLUDE_FROM_ALL ${_tracking_sources})
+  target_include_directories(ardrone_nav_tracking_tsan PUBLIC include)
+  target_include_directories(ardrone_nav_tracking_tsan SYSTEM PUBLIC ${VISP_INCLUDE_DIRS})
+  target_link_libraries(ardrone_nav_tracking_tsan PUBLIC ${_tracking_links})
+  target_compile_options(ardrone_nav_tracking_tsan PRIVATE -fsanitize=thread -O1 -g)
+  set_target_properties(ardrone_nav_tracking_tsan PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  add_executable(test_tracker_tsan EXCLUDE_FROM_ALL test/tsan/test_tracker_tsan.cpp)
+  target_compile_options(test_tracker_tsan PRIVATE -fsanitize=thread -O1 -g)
+  target_link_options(test_tracker_tsan PRIVATE -fsanitize=thread)
+  target_link_libraries(test_tracker_tsan ardrone_nav_tracking_tsan ardrone_nav_evaluation ardrone_nav_sim gtest_main gtest)
+  target_compile_definitions(test_tracker_tsan PRIVATE ARDRONE_NAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(tests test_tracker_tsan)
+  add_test(NAME tracker_tsan
+           COMMAND env "TSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/test/tsan/tsan.supp halt_on_error=1 exitcode=66"
+                   OMP_NUM_THREADS=1 $<TARGET_FILE:test_tracker_tsan>)
+
   # rostest: test/ros/*.test, with their C++ test nodes test/ros/<name>.cpp (gtest, linked to the ROS layer).
   find_package(rostest REQUIRED)
   file(GLOB _rostest_nodes CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/test/ros/*.cpp")

@@ -121,15 +121,16 @@ InitResult Tracker::finishInit() {
 }
 
 std::string Tracker::saveMap(const std::string& path) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  // The mapper alone (thread-safe): tracking goes on while the mapper finishes what it is doing and writes.
   if (mapper_.snapshot()->keyframes.empty()) return "no map to save";
   return mapper_.save(path);
 }
 
 std::string Tracker::loadMap(const std::string& path) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  // The mapper replaces its map (tracking goes on meanwhile, on the old one), then the tracking state goes.
   const std::string error = mapper_.load(path);
   if (!error.empty()) return error;
+  std::lock_guard<std::mutex> lock(mutex_);
   initializer_.reset();
   clearTracking();
   map_pending_ = false;

@@ -3,6 +3,9 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <optional>
+#include <utility>
+#include <vector>
 #include <string>
 
 #include "rendered_sequences.h"
@@ -13,6 +16,7 @@ TEST(TrackerMapFile, ASavedMapLoadsAndRelocalises) {
   Sequence s = render("figure8_32s.tum", {});
   ASSERT_TRUE(s.renderer);
   const std::vector<double> all_times = s.times;
+  ASSERT_GT(all_times.size(), 700u);
   // Map the first 12 s.
   s.times.resize(360);
   tracking::Tracker mapper(frontCamera(), config(s));
@@ -28,22 +32,22 @@ TEST(TrackerMapFile, ASavedMapLoadsAndRelocalises) {
   ASSERT_EQ(loaded.loadMap(path), "");
   EXPECT_EQ(loaded.map()->keyframes.size(), saved->keyframes.size());
   EXPECT_EQ(loaded.map()->points.size(), saved->points.size());
-  Sequence later = render("figure8_32s.tum", {});
+  // Two seconds from 20 s on (the codec starts again with an IDR frame there).
+  sequences::SequenceRenderOptions o;
+  o.start = all_times[600];
+  o.duration = 2.0;
+  Sequence later = render("figure8_32s.tum", o);
   ASSERT_TRUE(later.renderer);
-  // The renderer's codec needs its frames in order: render (and drop) up to the later part.
   cv::Mat grey;
-  const std::size_t start = 600;
-  for (std::size_t k = 0; k < start; ++k) ASSERT_TRUE(later.renderer->render(k, grey).ok());
   std::optional<std::size_t> back;
   std::vector<std::pair<double, Eigen::Isometry3d>> poses;
-  for (std::size_t k = start; k < start + 60 && k < all_times.size(); ++k) {
+  for (std::size_t k = 0; k < later.times.size(); ++k) {
     ASSERT_TRUE(later.renderer->render(k, grey).ok());
-    tracking::TrackInput in;
-    const auto r = loaded.track(grey, all_times[k], in);
+    const auto r = loaded.track(grey, later.times[k]);
     EXPECT_NE(r.state, tracking::TrackingState::Initializing) << "a loaded map must not be initialised again";
     if (r.pose_valid) {
-      if (!back) back = k - start;
-      poses.emplace_back(all_times[k], r.world_from_camera);
+      if (!back) back = k;
+      poses.emplace_back(later.times[k], r.world_from_camera);
     }
   }
   ASSERT_TRUE(back.has_value()) << "never relocalised on the loaded map";
