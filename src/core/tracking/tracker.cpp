@@ -485,6 +485,7 @@ PoseResult Tracker::solvePose(const std::vector<Found>& found, const Eigen::Isom
 
 Tracker::FineResult Tracker::fineStage(const Frame& frame, const MapSnapshot& map, Eigen::Isometry3d T,
                                        std::vector<Candidate> candidates, double radius, bool record) {
+  const auto t0 = Clock::now();
   FineResult out;
   // A first pass corrects the prior for the rest: a share of the points, searched one level up (corners within a
   // radius twice as wide in level-0 pixels, templates from one level up in their keyframes), then a quick pose.
@@ -510,7 +511,13 @@ Tracker::FineResult Tracker::fineStage(const Frame& frame, const MapSnapshot& ma
     }
   }
   out.searched = search(frame, map, candidates, radius, out.found, true, record);
+  out.search_ms = msSince(t0);
   if (static_cast<int>(out.found.size()) < config_.min_inliers) return out;
+  struct PoseTimer {
+    FineResult& out;
+    Clock::time_point start = Clock::now();
+    ~PoseTimer() { out.pose_ms = msSince(start); }
+  } pose_timer{out};
   if (config_.readout_time <= 0.0) {
     out.pose = solvePose(out.found, T, velocity_);
     return out;
@@ -615,7 +622,8 @@ bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isomet
   }
   result.searched = best.searched;
   result.found = static_cast<int>(best.found.size());
-  result.timings.search = msSince(t0);  // the fine stage's search and pose together
+  result.timings.search = best.search_ms;
+  result.timings.pose = best.pose_ms;
   if (!best.pose.ok || result.found < config_.min_inliers) return false;
   PoseResult& pose = best.pose;
   if (best.has_velocity) velocity_ = best.velocity;

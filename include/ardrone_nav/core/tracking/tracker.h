@@ -116,8 +116,8 @@ struct FrameTimings {
   double relocalise = 0.0;
   double project = 0.0;   ///< visibility and warps
   double coarse = 0.0;    ///< coarse stage (search and pose)
-  double search = 0.0;    ///< fine-stage patch search
-  double pose = 0.0;      ///< fine-stage pose
+  double search = 0.0;    ///< fine stage: the first pass and the patch search
+  double pose = 0.0;      ///< fine stage: the pose (with the rolling-shutter pass)
   double total = 0.0;
 };
 
@@ -209,6 +209,7 @@ class Tracker {
     PoseResult pose;
     bool has_velocity = false;
     Vector6d velocity = Vector6d::Zero();  ///< the motion the rolling-shutter pass measured
+    double search_ms = 0.0, pose_ms = 0.0;  ///< the first pass and the search; the final pose
   };
 
   TrackResult trackFrame(const std::shared_ptr<const Frame>& frame, const TrackInput& input);
