@@ -48,7 +48,8 @@ inline Eigen::Isometry3d expSE3(const Vector6d& xi) {
   if (theta < 1e-8) {
     V = Eigen::Matrix3d::Identity() + 0.5 * W;
   } else {
-    const double a = (1.0 - std::cos(theta)) / (theta * theta);
+    const double s = std::sin(0.5 * theta);
+    const double a = 2.0 * s * s / (theta * theta);  // (1 - cos) / theta^2 without the cancellation of 1 - cos
     const double b = (theta - std::sin(theta)) / (theta * theta * theta);
     V = Eigen::Matrix3d::Identity() + a * W + b * W * W;
   }
