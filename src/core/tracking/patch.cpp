@@ -208,6 +208,9 @@ bool refineSubPixel(const WarpedPatch& patch, const cv::Mat& image, Eigen::Vecto
     p -= delta.head<2>();
     offset += static_cast<float>(delta.z());
     if (delta.head<2>().squaredNorm() < 0.03 * 0.03) {
+      // The error after this last step (the Gauss-Newton model's: sse - b.delta), so that a brightness offset
+      // found only now is not counted as mismatch.
+      mse = std::max(0.0, sse - Eigen::Vector3d(b0, b1, b2).dot(delta)) / kPatchPixels;
       // A refinement that wandered more than 2 px from where it started locked on something else.
       position = p;
       return (p - start).squaredNorm() < 4.0;
