@@ -275,7 +275,9 @@ BundleAdjustmentResult BundleAdjuster::adjust(Map& map, const std::set<int>& adj
         const double inv_sigma = focal / double(1 << m.level);
         e2 = ((Xc.head<2>() / Xc.z() - m.normalised) * inv_sigma).squaredNorm();
       }
-      if (e2 > config_.outlier_chi2) outliers.emplace_back(kf->id, m.point);
+      // Not after an abort: that adjustment has not ended (aborted before its first step, the errors are the
+      // unadjusted ones), so its errors do not yet tell outliers.
+      if (!result.aborted && e2 > config_.outlier_chi2) outliers.emplace_back(kf->id, m.point);
     }
   }
   for (const auto& [kf_id, point_id] : outliers) {
