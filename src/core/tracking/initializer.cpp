@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -292,21 +293,30 @@ InitResult Initializer::attempt(double min_parallax_deg) {
 
   // Pure rotation: one rotation explains the trails (Kabsch on the viewing rays).
   {
-    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
     std::vector<Eigen::Vector3d> b0(x0.size()), b1(x0.size());
     for (std::size_t i = 0; i < x0.size(); ++i) {
       b0[i] = homogeneous(x0[i]).normalized();
       b1[i] = homogeneous(x1[i]).normalized();
-      M += b1[i] * b0[i].transpose();
     }
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
-    D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
-    const Eigen::Matrix3d R = svd.matrixU() * D * svd.matrixV().transpose();
-    std::vector<double> residual(x0.size());
-    for (std::size_t i = 0; i < x0.size(); ++i)
-      residual[i] = std::acos(std::clamp(b1[i].dot(R * b0[i]), -1.0, 1.0)) * f;
-    const double med = median(residual);
+    // Fitted twice, the second time without the trails the first fit explains worst: a few KLT trails that slid
+    // onto another corner pull a least-squares rotation off by a pixel everywhere (1.3 px median for a turn of
+    // 5 degrees in the simulated room, where the trails themselves are good to 0.13 px).
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    std::vector<double> residual(x0.size(), 0.0);
+    double med = 0.0;
+    for (int pass = 0; pass < 2; ++pass) {
+      const double keep = pass == 0 ? std::numeric_limits<double>::infinity() : std::max(3.0 * med, 1.0);
+      Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+      for (std::size_t i = 0; i < x0.size(); ++i)
+        if (residual[i] <= keep) M += b1[i] * b0[i].transpose();
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+      D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+      R = svd.matrixU() * D * svd.matrixV().transpose();
+      for (std::size_t i = 0; i < x0.size(); ++i)
+        residual[i] = std::acos(std::clamp(b1[i].dot(R * b0[i]), -1.0, 1.0)) * f;
+      med = median(residual);
+    }
     if (med < config_.rotation_only_residual_px && median_disparity_ >= config_.rotation_min_disparity_px) {
       msg << "pure rotation: a rotation of " << logSO3(R).norm() * kRadToDeg << " deg explains the trails to "
           << med << " px (median), nothing to triangulate";
