@@ -409,8 +409,12 @@ InitResult Initializer::attempt(double min_parallax_deg) {
     }
     if (best_e > 0.0) scoreEssential(E, x0, x1, sigma, &e_inliers);
   }
-  if (best_h <= 0.0 && best_e <= 0.0) {
-    msg << "no model: neither a homography nor an essential matrix fits " << n << " trails";
+  // A positive score needs only one trail within the threshold; a consensus needs as many as a map needs points.
+  const int h_count = static_cast<int>(std::count(h_inliers.begin(), h_inliers.end(), 1));
+  const int e_count = static_cast<int>(std::count(e_inliers.begin(), e_inliers.end(), 1));
+  if (std::max(h_count, e_count) < config_.min_points) {
+    msg << "no model: neither a homography nor an essential matrix fits " << n << " trails (" << h_count << " and "
+        << e_count << " inliers, need " << config_.min_points << ")";
     return fail(InitReason::NoModel);
   }
   const double ratio = std::max(0.0, best_h) / (std::max(0.0, best_h) + std::max(0.0, best_e));
