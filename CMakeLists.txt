@@ -174,8 +174,9 @@ if(CATKIN_ENABLE_TESTING)
       ARDRONE_NAV_TOOLS_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
   endforeach()
   # Estimator tests that fly the simulated drone's core classes (scale and model calibration on the simulator's
-  # motion) also link the simulator: test code only, the estimation module itself does not depend on it.
-  foreach(_sim_test test_estimation_scale_sim test_estimation_model_calibration)
+  # motion), and tracker tests on images the simulator renders, also link the simulator: test code only, the
+  # estimation and tracking modules themselves do not depend on it.
+  foreach(_sim_test test_estimation_scale_sim test_estimation_model_calibration test_tracking_initializer)
     if(TARGET ${_sim_test})
       target_link_libraries(${_sim_test} ardrone_nav_sim)
     endif()
