@@ -285,7 +285,7 @@ BundleAdjustmentResult BundleAdjuster::adjust(Map& map, const std::set<int>& adj
     MapPoint* p = map.point(point_id);
     if (kf == nullptr || p == nullptr) continue;
     auto& ms = kf->measurements;
-    ms.erase(std::remove_if(ms.begin(), ms.end(), [point_id](const Measurement& m) { return m.point == point_id; }),
+    ms.erase(std::remove_if(ms.begin(), ms.end(), [id = point_id](const Measurement& m) { return m.point == id; }),
              ms.end());
     p->observers.erase(std::remove(p->observers.begin(), p->observers.end(), kf_id), p->observers.end());
     ++p->outlier_count;
