@@ -328,6 +328,7 @@ TEST(MapIo, RandomCorruptionsNeverCrash) {
   std::uniform_int_distribution<std::size_t> anywhere(0, bytes.size() - 1), in_structure(0, structure.size() - 1);
   std::uniform_int_distribution<int> value(0, 255);
   int refused = 0, accepted = 0;
+  double slowest = 0.0;
   const auto t0 = std::chrono::steady_clock::now();
   for (int trial = 0; trial < 4000; ++trial) {
     std::vector<std::uint8_t> corrupt = bytes;
@@ -340,7 +341,9 @@ TEST(MapIo, RandomCorruptionsNeverCrash) {
     Map map;
     CameraParameters camera;
     std::string error;
+    const auto start = std::chrono::steady_clock::now();
     ASSERT_NO_THROW(error = decode(corrupt, map, camera)) << "byte " << at << " = " << int(v);
+    slowest = std::max(slowest, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     if (error.empty()) {
       ++accepted;
       expectSane(map, camera);
@@ -352,10 +355,13 @@ TEST(MapIo, RandomCorruptionsNeverCrash) {
       ++refused;
     }
   }
-  std::printf("[figures] 4000 single-byte corruptions: %d refused, %d accepted, %.2f s\n", refused, accepted,
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  std::printf("[figures] 4000 single-byte corruptions: %d refused, %d accepted, %.2f s, slowest %.2f ms\n", refused,
+              accepted, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1e3 * slowest);
   EXPECT_GT(refused, 500);
   EXPECT_GT(accepted, 1000);
+  // No input makes the reader loop or allocate its way into seconds (a decode takes well under a millisecond;
+  // the bound is only for a hang, not a budget).
+  EXPECT_LT(slowest, 1.0);
 }
 
 TEST(MapIo, RefusesBadFilesNamingWhatIsWrong) {
