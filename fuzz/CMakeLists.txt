@@ -11,6 +11,9 @@ add_compile_options(${_sanitize} -fsanitize=fuzzer-no-link)
 add_link_options(-fsanitize=address,undefined)
 
 include(${CMAKE_CURRENT_LIST_DIR}/../cmake/ardrone_nav_core.cmake)
+# ViSP's package config appends -fopenmp to CMAKE_CXX_FLAGS; clang would then need libomp's omp.h (through
+# Eigen), and no fuzzed code runs in parallel. The ViSP libraries themselves keep their own OpenMP runtime.
+string(REPLACE "-fopenmp" "" CMAKE_CXX_FLAGS "${CMAKE_CXX_FLAGS}")
 
 # fuzz/fuzz_<name>.cpp -> fuzz_<name>, linked to the one core module it exercises (so that only those build).
 set(_fuzz_module_at protocol)
@@ -19,6 +22,7 @@ set(_fuzz_module_pave video)
 set(_fuzz_module_pcap net)
 set(_fuzz_module_net_frames net)
 set(_fuzz_module_evaluation_text evaluation)
+set(_fuzz_module_map_file tracking)
 file(GLOB _fuzzers CONFIGURE_DEPENDS "${CMAKE_CURRENT_LIST_DIR}/fuzz_*.cpp")
 set(ARDRONE_NAV_FUZZERS "")
 foreach(_src ${_fuzzers})
@@ -35,5 +39,6 @@ endforeach()
 
 # Seeds: valid inputs written by the core's own encoders (no binary files in the repo).
 add_executable(make_fuzz_seeds ${CMAKE_CURRENT_LIST_DIR}/make_fuzz_seeds.cpp)
-target_link_libraries(make_fuzz_seeds ardrone_nav_protocol ardrone_nav_video ardrone_nav_net ardrone_nav_evaluation)
+target_link_libraries(make_fuzz_seeds ardrone_nav_protocol ardrone_nav_video ardrone_nav_net ardrone_nav_evaluation
+                      ardrone_nav_tracking)
 add_custom_target(fuzzers DEPENDS ${ARDRONE_NAV_FUZZERS} make_fuzz_seeds)

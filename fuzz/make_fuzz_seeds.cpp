@@ -13,6 +13,8 @@
 #include "ardrone_nav/core/net/pcap_writer.h"
 #include "ardrone_nav/core/protocol/at_commands.h"
 #include "ardrone_nav/core/protocol/navdata.h"
+#include "ardrone_nav/core/tracking/map_io.h"
+#include "ardrone_nav/core/tracking/se3.h"
 #include "ardrone_nav/core/video/pave.h"
 
 using namespace ardrone_nav::core;
@@ -130,5 +132,57 @@ int main(int argc, char** argv) {
   camera.cy = 180.0;
   camera.distortion = {-0.52, 0.27, 0.0, 0.0, 0.0};
   write(root + "/fuzz_evaluation_text", "camera_yaml", text(evaluation::formatCameraYaml(camera)));
+
+  // map file: two keyframes of a 24x16 camera (small images keep the inputs short), four points measured in both,
+  // one on two levels; and an empty map.
+  {
+    using namespace tracking;
+    CameraParameters c;
+    c.width = 24;
+    c.height = 16;
+    c.fx = c.fy = 22.0;
+    c.cx = 11.5;
+    c.cy = 7.5;
+    c.k1 = -0.1;
+    c.p1 = 1e-3;
+    const Camera cam(c);
+    Map map;
+    for (int k = 0; k < 2; ++k) {
+      auto kf = std::make_unique<KeyFrame>();
+      kf->id = k;
+      kf->fixed = k == 0;
+      kf->camera_from_world = expSE3((Vector6d() << -0.2 * k, 0.01, 0.0, 0.0, 0.05 * k, 0.0).finished());
+      kf->velocity << 0.1 * k, 0.0, 0.0, 0.0, 0.2, 0.0;
+      cv::Mat image(c.height, c.width, CV_8UC1);
+      for (int y = 0; y < c.height; ++y)
+        for (int x = 0; x < c.width; ++x) image.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>((x * 37 + y * 91 + k * 11) & 0xff);
+      kf->frame = Frame::create(image, 3.0 + 0.5 * k);
+      map.keyframes.push_back(std::move(kf));
+    }
+    map.next_keyframe_id = 2;
+    for (int i = 0; i < 4; ++i) {
+      MapPoint p;
+      p.id = i;
+      p.position = Eigen::Vector3d(0.2 * i - 0.3, 0.1, 2.0 + 0.1 * i);
+      p.normal = Eigen::Vector3d(0.0, 0.0, -1.0);
+      p.source_keyframe = i % 2;
+      p.source_level = i == 3 ? 1 : 0;
+      p.source_pixel = Eigen::Vector2d(4.0 + 4 * i, 8.0);
+      p.searched = 10 + i;
+      p.found = 7 + i;
+      map.points.emplace(i, p);
+      for (auto& kf : map.keyframes) {
+        Measurement m;
+        m.point = i;
+        m.pixel = Eigen::Vector2d(4.25 + 4 * i + kf->id, 8.5 - 0.25 * i);
+        m.normalised = cam.pixelToNormalised(m.pixel);
+        m.level = i == 3 ? 1 : 0;
+        map.addMeasurement(*kf, m);
+      }
+    }
+    map.next_point_id = 4;
+    write(root + "/fuzz_map_file", "two_keyframes", encodeMap(map, c));
+    write(root + "/fuzz_map_file", "empty", encodeMap(Map{}, c));
+  }
   return 0;
 }
