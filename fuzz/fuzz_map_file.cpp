@@ -19,7 +19,9 @@ void checkConsistent(const Map& map, const CameraParameters& parameters) {
   int fixed = 0;
   for (const auto& kf : map.keyframes) {
     fixed += kf->fixed ? 1 : 0;
-    if (!kf->frame || kf->frame->width() != parameters.width || kf->frame->height() != parameters.height) __builtin_trap();
+    if (!kf->frame || kf->frame->width() != parameters.width || kf->frame->height() != parameters.height) {
+      __builtin_trap();
+    }
     if (!kf->camera_from_world.matrix().allFinite() || !kf->velocity.allFinite()) __builtin_trap();
     if (kf->id < 0 || kf->id >= map.next_keyframe_id) __builtin_trap();
     for (const Measurement& m : kf->measurements) {

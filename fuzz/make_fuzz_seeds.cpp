@@ -155,7 +155,8 @@ int main(int argc, char** argv) {
       kf->velocity << 0.1 * k, 0.0, 0.0, 0.0, 0.2, 0.0;
       cv::Mat image(c.height, c.width, CV_8UC1);
       for (int y = 0; y < c.height; ++y)
-        for (int x = 0; x < c.width; ++x) image.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>((x * 37 + y * 91 + k * 11) & 0xff);
+        for (int x = 0; x < c.width; ++x)
+          image.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>((x * 37 + y * 91 + k * 11) & 0xff);
       kf->frame = Frame::create(image, 3.0 + 0.5 * k);
       map.keyframes.push_back(std::move(kf));
     }

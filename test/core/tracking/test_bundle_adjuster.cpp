@@ -49,7 +49,8 @@ Scene makeScene(const SceneOptions& o) {
   std::normal_distribution<double> noise(0.0, 1.0);
   for (int k = 0; k < kKeyFrames; ++k) {
     Vector6d xi;
-    xi << -0.3 * k, 0.25 * std::sin(1.3 * k), 0.3 * std::cos(1.1 * k) - 0.3, 0.05 * std::sin(k), 0.06 * k + 0.02 * u(rng), 0.1 * u(rng);
+    xi << -0.3 * k, 0.25 * std::sin(1.3 * k), 0.3 * std::cos(1.1 * k) - 0.3, 0.05 * std::sin(k),
+        0.06 * k + 0.02 * u(rng), 0.1 * u(rng);
     s.poses.push_back(k == 0 ? Eigen::Isometry3d::Identity() : expSE3(xi));
     Vector6d v;
     v << 0.6 + 0.2 * u(rng), 0.2 * u(rng), 0.2 * u(rng), 0.2 * u(rng), 0.5 + 0.2 * u(rng), 0.2 * u(rng);
@@ -235,7 +236,8 @@ TEST(BundleAdjuster, MovesPerturbedPosesAndPointsTowardsTheTruth) {
                reference.map.keyframes[static_cast<std::size_t>(k)]->centre()).norm(), 1e-4) << "keyframe " << k;
   }
   double point_difference = 0.0;
-  for (const auto& [id, p] : s.map.points) point_difference += (p.position - reference.map.points.at(id).position).norm();
+  for (const auto& [id, p] : s.map.points)
+    point_difference += (p.position - reference.map.points.at(id).position).norm();
   EXPECT_LT(point_difference / s.map.points.size(), 1e-3);
   // The fixed keyframe has not moved by a bit.
   EXPECT_EQ(s.map.keyframes[0]->camera_from_world.matrix(), fixed_before.matrix());
@@ -256,7 +258,8 @@ TEST(BundleAdjuster, OnlyTheAdjustableKeyFramesMove) {
   ASSERT_TRUE(r.ran);
   EXPECT_EQ(r.keyframes_adjusted, 2);
   EXPECT_EQ(r.keyframes_fixed, 3);
-  for (int k : {0, 1, 4}) EXPECT_EQ(s.map.keyframes[static_cast<std::size_t>(k)]->camera_from_world.matrix(), before[k]);
+  for (int k : {0, 1, 4})
+    EXPECT_EQ(s.map.keyframes[static_cast<std::size_t>(k)]->camera_from_world.matrix(), before[k]);
   for (int k : {2, 3}) EXPECT_NE(s.map.keyframes[static_cast<std::size_t>(k)]->camera_from_world.matrix(), before[k]);
 }
 

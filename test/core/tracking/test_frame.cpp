@@ -217,7 +217,8 @@ TEST(Frame, LazyDetectionIsThreadSafe) {
       EXPECT_EQ(seen[static_cast<std::size_t>(t)], &frame->level(0)) << "round " << round << " thread " << t;
       EXPECT_EQ(counts[static_cast<std::size_t>(t)], expected.size()) << "round " << round << " thread " << t;
       if (t % 2 == 1) {
-        EXPECT_EQ(totals[static_cast<std::size_t>(t)], reference->cornerCount()) << "round " << round << " thread " << t;
+        EXPECT_EQ(totals[static_cast<std::size_t>(t)], reference->cornerCount())
+            << "round " << round << " thread " << t;
       }
     }
     const std::vector<Corner>& got = frame->level(0).corners;

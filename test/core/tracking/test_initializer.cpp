@@ -38,7 +38,8 @@ class InitializerTest : public ::testing::Test {
     const std::string textures = std::string(dir) + "/textures";
     const std::string cmd = "/usr/bin/python3 " + std::string(ARDRONE_NAV_SOURCE_DIR) +
                             "/scripts/extract_textures.py --out " + textures + " > /dev/null";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << "scripts/extract_textures.py failed (are the texture packages installed?)";
+    ASSERT_EQ(std::system(cmd.c_str()), 0)
+        << "scripts/extract_textures.py failed (are the texture packages installed?)";
     sim::WorldLoadOptions options;
     options.variables["textures"] = textures;
     auto world = sim::World::load(std::string(ARDRONE_NAV_SOURCE_DIR) + "/worlds/room.yaml", options);
@@ -221,7 +222,8 @@ TEST_F(InitializerTest, TranslationGivesTheRoomUpToScale) {
   std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
   const double s = ratios[ratios.size() / 2];
   std::vector<double> errors;
-  for (std::size_t i = 0; i < truth.size(); ++i) errors.push_back((estimate[i] / s - truth[i]).norm() / truth[i].norm());
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    errors.push_back((estimate[i] / s - truth[i]).norm() / truth[i].norm());
   std::sort(errors.begin(), errors.end());
   const double median_error = errors[errors.size() / 2], p90 = errors[errors.size() * 9 / 10];
   // The scale is the true median depth's inverse.

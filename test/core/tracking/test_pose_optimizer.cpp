@@ -106,8 +106,8 @@ TEST(PoseOptimizer, RejectsThirtyPercentGrossOutliers) {
   for (std::size_t i = 0; i < obs.size(); i += 10) {
     for (std::size_t k : {i, i + 3, i + 7}) {
       outlier[k] = 1;
-      obs[k].measured += Eigen::Vector2d(offset(rng) * (sign(rng) < 0 ? -1 : 1), offset(rng) * (sign(rng) < 0 ? -1 : 1)) *
-                         kPixel;
+      const double dx = offset(rng) * (sign(rng) < 0 ? -1 : 1), dy = offset(rng) * (sign(rng) < 0 ? -1 : 1);
+      obs[k].measured += Eigen::Vector2d(dx, dy) * kPixel;
     }
   }
   ASSERT_EQ(std::count(outlier.begin(), outlier.end(), 1), 60);
@@ -140,14 +140,11 @@ TEST(PoseOptimizer, RejectsThirtyPercentGrossOutliers) {
   EXPECT_NEAR(r.scale, 1.0, 0.05);
 }
 
-// Measurements of a moving camera with a rolling shutter (each row at its own time): the rolling model with the
-// right velocity recovers the pose; the global-shutter model is off by centimetres.
-TEST(PoseOptimizer, RollingShutterModelRecoversThePose) {
-  std::mt19937 rng(33);
+// Noiseless measurements of a camera moving with @p velocity seen through a rolling shutter of 40 ms: each point
+// in the row exposed when it was there.
+std::vector<PoseObservation> rollingShutterObservations(const Eigen::Isometry3d& T, const Vector6d& velocity,
+                                                        std::mt19937& rng) {
   const Camera camera(CameraParameters::ardroneFront());
-  const Eigen::Isometry3d T = truePose();
-  Vector6d velocity;
-  velocity << 0.8, -0.2, 0.3, 0.1, 0.6, -0.1;  // m/s and rad/s: a drone moving sideways and turning
   const double readout = 0.040;
   std::vector<PoseObservation> obs;
   for (const auto& p : visiblePoints(T, 150, rng)) {
@@ -167,6 +164,17 @@ TEST(PoseOptimizer, RollingShutterModelRecoversThePose) {
     o.row_time = row_time;
     obs.push_back(o);
   }
+  return obs;
+}
+
+// Measurements of a moving camera with a rolling shutter (each row at its own time): the rolling model with the
+// right velocity recovers the pose; the global-shutter model is off by centimetres.
+TEST(PoseOptimizer, RollingShutterModelRecoversThePose) {
+  std::mt19937 rng(33);
+  const Eigen::Isometry3d T = truePose();
+  Vector6d velocity;
+  velocity << 0.8, -0.2, 0.3, 0.1, 0.6, -0.1;  // m/s and rad/s: a drone moving sideways and turning
+  const std::vector<PoseObservation> obs = rollingShutterObservations(T, velocity, rng);
   ASSERT_GT(obs.size(), 100u);
   const PoseResult rolling = optimisePose(obs, perturbed(T), velocity);
   const PoseResult global = optimisePose(obs, perturbed(T));
@@ -175,12 +183,51 @@ TEST(PoseOptimizer, RollingShutterModelRecoversThePose) {
   const double rolling_t = translationError(rolling.camera_from_world, T);
   const double global_t = translationError(global.camera_from_world, T);
   const double global_r = rotationError(global.camera_from_world, T);
-  std::printf("[figures] rolling shutter (40 ms readout): rolling model %.2g m, global-shutter model %.4f m, "
-              "%.3f deg\n", rolling_t, global_t, global_r * 180.0 / M_PI);
-  EXPECT_LT(rolling_t, 1e-6);
-  EXPECT_LT(rotationError(rolling.camera_from_world, T), 1e-6);
+  const double rolling_r = rotationError(rolling.camera_from_world, T);
+  std::printf("[figures] rolling shutter (40 ms readout): rolling model %.2g m, %.2g deg; global-shutter model "
+              "%.4f m, %.3f deg\n", rolling_t, rolling_r * 180.0 / M_PI, global_t, global_r * 180.0 / M_PI);
+  // The row's motion is projected to second order (pose_optimizer.cpp), which leaves ~0.01 px at the first and
+  // last rows: tens of micrometres here, where the global-shutter model is off by a centimetre.
+  EXPECT_LT(rolling_t, 1e-4);
+  EXPECT_LT(rolling_r, 1e-5);
+  EXPECT_GT(global_t, 100.0 * rolling_t);
   EXPECT_GT(global_t + global_r * 5.0, 5e-3);  // at least ~5 mm (or 0.06 deg at 5 m) off
   EXPECT_GT(global.scale, rolling.scale);    // and the residuals show it
+}
+
+// With angular_velocity_sigma > 0 the rate of turn is estimated from the rolling shutter's skew: from a prior of
+// no rotation, the true rate is found and the pose with it; the velocity used is returned.
+TEST(PoseOptimizer, EstimatesTheRateOfTurnFromTheRollingShutter) {
+  std::mt19937 rng(36);
+  const Eigen::Isometry3d T = truePose();
+  Vector6d velocity;
+  velocity << 0.4, 0.0, 0.1, 0.2, 1.2, -0.3;
+  std::vector<PoseObservation> obs = rollingShutterObservations(T, velocity, rng);
+  ASSERT_GT(obs.size(), 100u);
+  std::normal_distribution<double> noise(0.0, 0.3 * kPixel);
+  for (auto& o : obs) o.measured += Eigen::Vector2d(noise(rng), noise(rng));
+  Vector6d prior = velocity;
+  prior.tail<3>().setZero();
+  PoseOptimizerConfig config;
+  config.angular_velocity_sigma = 2.0;
+  const PoseResult estimated = optimisePose(obs, perturbed(T), prior, config);
+  const PoseResult held = optimisePose(obs, perturbed(T), prior);
+  ASSERT_TRUE(estimated.ok);
+  ASSERT_TRUE(held.ok);
+  const double rate_error = (estimated.velocity.tail<3>() - velocity.tail<3>()).norm();
+  std::printf("[figures] rate of turn from the skew: %.3f rad/s off (true %.2f); pose %.4f m with it, %.4f m with "
+              "the rate held at 0\n", rate_error, velocity.tail<3>().norm(),
+              translationError(estimated.camera_from_world, T), translationError(held.camera_from_world, T));
+  EXPECT_LT(rate_error, 0.05);
+  EXPECT_EQ(estimated.velocity.head<3>(), prior.head<3>());  // the translation part is held
+  EXPECT_EQ(held.velocity, prior);
+  EXPECT_LT(translationError(estimated.camera_from_world, T), 0.5 * translationError(held.camera_from_world, T));
+  EXPECT_TRUE(allFinite(estimated));
+  // Without a rolling shutter the rate is not observable: it stays at the prior.
+  std::vector<PoseObservation> global = observe(T, visiblePoints(T, 100, rng), 0.3, rng);
+  const PoseResult unobservable = optimisePose(global, perturbed(T), prior, config);
+  ASSERT_TRUE(unobservable.ok);
+  EXPECT_LT(unobservable.velocity.tail<3>().norm(), 1e-9);
 }
 
 // The covariance (of a left perturbation) against the scatter of the estimates over repeated noisy solves: the
