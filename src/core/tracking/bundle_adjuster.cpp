@@ -275,7 +275,9 @@ BundleAdjustmentResult BundleAdjuster::adjust(Map& map, const std::set<int>& adj
         const double inv_sigma = focal / double(1 << m.level);
         e2 = ((Xc.head<2>() / Xc.z() - m.normalised) * inv_sigma).squaredNorm();
       }
-      if (e2 > config_.outlier_chi2) outliers.emplace_back(kf->id, m.point);
+      // Not after an abort: that adjustment has not ended (aborted before its first step, the errors are the
+      // unadjusted ones), so its errors do not yet tell outliers.
+      if (!result.aborted && e2 > config_.outlier_chi2) outliers.emplace_back(kf->id, m.point);
     }
   }
   for (const auto& [kf_id, point_id] : outliers) {
@@ -283,7 +285,7 @@ BundleAdjustmentResult BundleAdjuster::adjust(Map& map, const std::set<int>& adj
     MapPoint* p = map.point(point_id);
     if (kf == nullptr || p == nullptr) continue;
     auto& ms = kf->measurements;
-    ms.erase(std::remove_if(ms.begin(), ms.end(), [point_id](const Measurement& m) { return m.point == point_id; }),
+    ms.erase(std::remove_if(ms.begin(), ms.end(), [id = point_id](const Measurement& m) { return m.point == id; }),
              ms.end());
     p->observers.erase(std::remove(p->observers.begin(), p->observers.end(), kf_id), p->observers.end());
     ++p->outlier_count;
