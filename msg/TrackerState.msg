@@ -5,7 +5,7 @@ Header header                   # stamp: the image's capture time
 
 uint8 INITIALIZING=0            # building the map (between the two initialisation keyframes), or no map
 uint8 GOOD=1
-uint8 DODGY=2                   # tracked, with few inliers: poses are still published
+uint8 DODGY=2                   # tracked with few inliers (a pose is published), or a frame not tracked before LOST
 uint8 LOST=3
 uint8 state
 

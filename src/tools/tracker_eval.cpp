@@ -296,6 +296,7 @@ int main(int argc, char** argv) {
   j.member("points_created", run.mapping.points_created);
   j.member("points_culled", run.mapping.points_culled);
   statistics(j, "insertion_ms", run.mapping.insertion_ms);
+  statistics(j, "descriptor_ms", run.mapping.descriptor_ms);
   statistics(j, "local_ba_ms", run.mapping.local_ba_ms);
   statistics(j, "global_ba_ms", run.mapping.global_ba_ms);
   j.member("global_ba_aborted", run.mapping.global_ba_aborted);
@@ -306,6 +307,7 @@ int main(int argc, char** argv) {
   if (run.map_frame) {
     j.member("map_frame", *run.map_frame);
     j.member("map_time", times[*run.map_frame]);
+    j.member("map_message", run.frames[*run.map_frame].result.init_message);  // the model, points, parallax
   } else {
     j.key("map_frame").null();
   }

@@ -235,6 +235,9 @@ BundleAdjustmentResult BundleAdjuster::adjust(Map& map, const std::set<int>& adj
     options.linear_solver_type = ceres::ITERATIVE_SCHUR;
   }
   options.max_num_iterations = config_.max_iterations;
+  // A relative decrease of the cost below 1e-5 moves the points by far less than their noise (Ceres stops at
+  // 1e-6 by default): the last iterations of a local adjustment bought nothing measurable.
+  options.function_tolerance = 1e-5;
   options.max_solver_time_in_seconds = config_.max_seconds;
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;

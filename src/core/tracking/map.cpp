@@ -113,6 +113,7 @@ std::shared_ptr<const MapSnapshot> MapSnapshot::of(const Map& map, std::uint64_t
     v.camera_from_world = kf->camera_from_world;
     v.descriptors = kf->descriptors;
     v.mean_depth = kf->mean_depth;
+    v.velocity = kf->velocity;
     s->keyframe_index[kf->id] = static_cast<int>(s->keyframes.size());
     s->keyframes.push_back(std::move(v));
   }

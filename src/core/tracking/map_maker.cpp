@@ -214,10 +214,16 @@ std::string MapMaker::load(const std::string& path) {
     std::string error = loadMap(path, loaded, camera);
     if (error.empty()) {
       const CameraParameters& mine = camera_.parameters();
-      if (camera.width != mine.width || camera.height != mine.height || std::abs(camera.fx - mine.fx) > 1e-6 ||
-          std::abs(camera.fy - mine.fy) > 1e-6) {
+      // Every parameter: a map made through another principal point or distortion would be searched off by pixels.
+      const double a[] = {camera.fx, camera.fy, camera.cx, camera.cy, camera.k1, camera.k2, camera.p1, camera.p2, camera.k3};
+      const double b[] = {mine.fx, mine.fy, mine.cx, mine.cy, mine.k1, mine.k2, mine.p1, mine.p2, mine.k3};
+      bool same = camera.width == mine.width && camera.height == mine.height;
+      for (int i = 0; i < 9; ++i) same = same && std::abs(a[i] - b[i]) <= 1e-6 * std::max(1.0, std::abs(b[i]));
+      if (!same) {
         error = path + ": the map was made with another camera (" + std::to_string(camera.width) + "x" +
-                std::to_string(camera.height) + ", fx " + std::to_string(camera.fx) + ")";
+                std::to_string(camera.height) + ", fx " + std::to_string(camera.fx) + " fy " +
+                std::to_string(camera.fy) + " cx " + std::to_string(camera.cx) + " cy " + std::to_string(camera.cy) +
+                ", k1 " + std::to_string(camera.k1) + " k2 " + std::to_string(camera.k2) + ")";
       }
     }
     if (error.empty()) {
@@ -384,19 +390,25 @@ void MapMaker::doAddKeyFrame(KeyFrameCandidate& candidate) {
   int budget = config_.max_new_points;
   for (std::size_t i = 0; i < neighbours.size() && i < 3 && budget > 0; ++i)
     budget -= addNewPoints(kf, *neighbours[i].second, budget);
-  computeDescriptors(kf);
   const double insertion = msSince(t0);
 
   const int kfs = static_cast<int>(map_.keyframes.size()), pts = static_cast<int>(map_.points.size());
+  const int kf_id = kf.id;  // the culling may remove the keyframe itself
   const BundleAdjustmentResult local = ba_.adjust(map_, localWindow(kf));
   for (auto& k : map_.keyframes) map_.updateMeanDepth(*k);
   cullPoints();
   cullKeyFrames();
+  // The relocaliser's descriptors last, of the measurements that survived the adjustment and the culling: the
+  // local adjustment, which the tracker's next keyframe may be waiting for, does not wait for them.
+  const auto t1 = std::chrono::steady_clock::now();
+  if (KeyFrame* added = map_.keyframe(kf_id)) computeDescriptors(*added);
+  const double descriptors = msSince(t1);
   global_ba_needed_ = true;
   publish();
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.keyframes_added;
   stats_.insertion_ms.push_back(insertion);
+  stats_.descriptor_ms.push_back(descriptors);
   if (local.ran) {
     ++stats_.local_ba_runs;
     stats_.local_ba_ms.push_back(local.ms);

@@ -187,9 +187,15 @@ TrackResult Tracker::trackFrame(const std::shared_ptr<const Frame>& frame, const
     const KeyFrameView& b = map->keyframes[1];
     last_pose_ = b.camera_from_world;
     last_time_ = b.frame->time();
+    // The second keyframe's own velocity when the initialiser measured it (a flight that starts from a hover is
+    // still accelerating there: the mean over the two keyframes was measured a third of it), else that mean.
     const double dt = b.frame->time() - a.frame->time();
-    velocity_ = dt > 1e-3 ? Vector6d(logSE3(b.camera_from_world * a.camera_from_world.inverse()) / dt)
-                          : Vector6d(Vector6d::Zero());
+    if (!b.velocity.isZero()) {
+      velocity_ = b.velocity;
+    } else {
+      velocity_ = dt > 1e-3 ? Vector6d(logSE3(b.camera_from_world * a.camera_from_world.inverse()) / dt)
+                            : Vector6d(Vector6d::Zero());
+    }
     have_pose_ = true;
     just_relocalised_ = true;  // the first frame on a new map takes the coarse stage
     state_ = TrackingState::Good;

@@ -112,6 +112,7 @@ struct KeyFrameView {
   Eigen::Isometry3d camera_from_world = Eigen::Isometry3d::Identity();
   std::shared_ptr<const KeyFrameDescriptors> descriptors;
   double mean_depth = 1.0;
+  Vector6d velocity = Vector6d::Zero();  ///< the camera's motion when it was taken (as KeyFrame::velocity)
 };
 
 /// An immutable state of the map, published by the mapper.

@@ -79,7 +79,8 @@ struct MappingStats {
   int points_created = 0;
   int points_culled = 0;
   int local_ba_runs = 0, global_ba_runs = 0, global_ba_aborted = 0;
-  std::vector<double> insertion_ms;   ///< per keyframe: adding it, its descriptors and new points (no BA)
+  std::vector<double> insertion_ms;   ///< per keyframe: adding it and its new points (no BA, no descriptors)
+  std::vector<double> descriptor_ms;  ///< per keyframe: the relocaliser's ORB descriptors, after the local BA
   std::vector<double> local_ba_ms;
   std::vector<double> global_ba_ms;
   std::vector<int> local_ba_keyframes;  ///< keyframes in the map at each local BA

@@ -2,11 +2,11 @@
  * @file tracker.h
  * @brief The visual tracker: PTAM-style keyframe SLAM on a monocular camera, ROS-free.
  *
- * Per frame (track()): the pyramid and corners are built once (Frame); without a map the Initializer runs; with
+ * Per frame (track()): the pyramid is built once, corners lazily per level (Frame); without a map the Initializer runs; with
  * one, the map's points are projected with the pose prior (the caller's, e.g. the state estimator's prediction at
  * the image's capture time, or a decaying constant-velocity model), searched coarse-to-fine with warped patches
  * (a coarse stage at the two coarsest levels with a wide radius when the motion is large, then a fine stage on up
- * to ~1000 points), and the pose is found by robust Gauss-Newton with a rolling-shutter projection. The
+ * to max_points, 1100), and the pose is found by robust Gauss-Newton with a rolling-shutter projection. The
  * found/searched share gives the state GOOD / DODGY / LOST; a LOST frame is relocalised against the keyframes.
  * Keyframes go to the mapping thread (MapMaker), which the tracker owns; tracking never waits for it.
  *
@@ -15,7 +15,8 @@
  * <- camera optical frame (z forward, x right, y down).
  *
  * Threads: track() runs on the caller's tracking thread; startInit(), finishInit(), reset(), saveMap() and
- * loadMap() may be called from any thread (they wait for the frame in progress).
+ * loadMap() may be called from any thread (saveMap and loadMap do not hold the tracker's lock while the mapper
+ * works).
  */
 #pragma once
 
@@ -55,7 +56,8 @@ struct TrackerConfig {
   InitMode init_mode = InitMode::Automatic;
   /// Automatic mode waits for this much parallax (deg), which makes a better first map than the 1 deg an
   /// explicit finishInit accepts; it settles for init.min_parallax_deg once the motion has stalled (the trails
-  /// grew by less than 5 % over the last 10 frames).
+  /// grew by less than 5 % over the last 10 frames). 6 deg made the fast flight's map better (ATE median over 4
+  /// renders 110 -> 21 mm) but came too late for flights that start slowly (docs/tracker.md, "Known limits").
   double auto_init_parallax_deg = 2.0;
   FrameConfig frame;
   InitializerConfig init;
@@ -124,7 +126,7 @@ struct FrameTimings {
 struct TrackResult {
   TrackingState state = TrackingState::Initializing;
   double time = 0.0;
-  bool pose_valid = false;   ///< GOOD or DODGY: the pose below is the frame's
+  bool pose_valid = false;   ///< the pose below is the frame's: always when GOOD; DODGY may also mean untracked
   Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
   /// Covariance of the camera's position (m^2 in SLAM units, world axes) and orientation (rad^2, rotations about the
   /// world axes): the order of geometry_msgs/PoseWithCovariance.
