@@ -122,6 +122,7 @@ sequences::TrackerRunResult pass(const Flight& f, bool realtime) {
   pinToCore(0);
   sequences::TrackerRunOptions options;
   options.realtime = realtime;
+  options.wait_for_initial_map = !realtime;  // flat out as PTAM was measured: its first map built before going on
   auto run = sequences::runTracker(
       tracker, f.times,
       [&](std::size_t k, cv::Mat& grey) -> ardrone_nav::core::Result<bool, evaluation::EvaluationError> {

@@ -4,8 +4,9 @@
 //   tracker_eval DIR [--camera camera.yaml] --out OUT [--init-frames I J] [--realtime] [--readout-ms MS]
 //                [--max-frames N] [--no-gravity] [--synchronous-mapping] [--quiet]
 //
-// The frames are preloaded, then fed flat out (or at their timestamps with --realtime, so that the mapping thread
-// gets only the time it would get in flight). Initialisation is automatic (the second keyframe as soon as the
+// The frames are preloaded, then fed flat out (the first map built before the next frame, as PTAM builds it in its
+// tracking thread), or at their timestamps with --realtime, so that the mapping thread
+// gets only the time it would get in flight. Initialisation is automatic (the second keyframe as soon as the
 // parallax suffices) unless --init-frames gives the two keyframes (startInit before frame I, finishInit after
 // frame J, retried on each later frame while it answers no). --readout-ms: the camera's rolling-shutter readout
 // (40 for the AR.Drone 2.0's front camera and render_sequence's default; 0, the default, for a global shutter).
@@ -211,6 +212,7 @@ int main(int argc, char** argv) {
 
   sequences::TrackerRunOptions run_options;
   run_options.realtime = o.realtime;
+  run_options.wait_for_initial_map = !o.realtime;  // flat out, the first map is built before the next frame
   run_options.init_frames = o.init_frames;
   run_options.gravity_from_ground_truth = o.gravity;
   const std::size_t report_every = std::max<std::size_t>(1, images.size() / 10);

@@ -59,13 +59,17 @@ Result<TrackerRunResult, EvaluationError> runTracker(tracking::Tracker& tracker,
     FrameRecord record;
     record.time = times[k];
     record.result = tracker.track(grey, times[k], input);
-    if (record.result.map_created && !run.map_frame) run.map_frame = k;
+    if (record.result.map_created && !run.map_frame) {
+      run.map_frame = k;
+      if (options.wait_for_initial_map) tracker.waitForMapping(10.0);
+    }
     if (options.init_frames && k >= options.init_frames->second && !map_requested) {
       const tracking::InitResult init = tracker.finishInit();
       run.init_reasons.push_back(init.ok ? "ok: " + init.message : init.message);
       if (init.ok) {
         map_requested = true;
         run.map_frame = k;
+        if (options.wait_for_initial_map) tracker.waitForMapping(10.0);
       }
     }
     if (record.result.pose_valid) run.trajectory.push_back({times[k], record.result.world_from_camera});

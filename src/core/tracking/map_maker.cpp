@@ -326,8 +326,8 @@ void MapMaker::doInitialise(const InitResult& init) {
   map_.updateMeanDepth(a);
   map_.updateMeanDepth(b);
   // Points on every level between the two views, both ways.
-  addNewPoints(b, a, config_.max_new_points);
-  addNewPoints(a, b, config_.max_new_points);
+  addNewPoints(b, a, config_.max_new_points, seedCorners(b));
+  addNewPoints(a, b, config_.max_new_points, seedCorners(a));
   ba_.adjust(map_, {b.id});
   computeDescriptors(a);
   computeDescriptors(b);
@@ -388,8 +388,9 @@ void MapMaker::doAddKeyFrame(KeyFrameCandidate& candidate) {
     return (x.second->centre() - kf.centre()).norm() < (y.second->centre() - kf.centre()).norm();
   });
   int budget = config_.max_new_points;
+  const SeedCorners seeds = seedCorners(kf);
   for (std::size_t i = 0; i < neighbours.size() && i < 3 && budget > 0; ++i)
-    budget -= addNewPoints(kf, *neighbours[i].second, budget);
+    budget -= addNewPoints(kf, *neighbours[i].second, budget, seeds);
   const double insertion = msSince(t0);
 
   const int kfs = static_cast<int>(map_.keyframes.size()), pts = static_cast<int>(map_.points.size());
@@ -452,7 +453,22 @@ bool MapMaker::doIdleWork() {
   return false;
 }
 
-int MapMaker::addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget) {
+MapMaker::SeedCorners MapMaker::seedCorners(const KeyFrame& kf) const {
+  SeedCorners seeds(kPyramidLevels);
+  if (!kf.frame) return seeds;
+  for (int level = 0; level < kPyramidLevels; ++level) {
+    const PyramidLevel& l = kf.frame->level(level);
+    const double min_score = config_.min_shi_tomasi / double(1 << level);
+    for (std::size_t i = 0; i < l.corners.size(); ++i) {
+      const double score = shiTomasiScore(l.image, l.corners[i].x, l.corners[i].y);
+      if (score >= min_score) seeds[level].emplace_back(score, static_cast<int>(i));
+    }
+    std::sort(seeds[level].begin(), seeds[level].end(), std::greater<>());
+  }
+  return seeds;
+}
+
+int MapMaker::addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget, const SeedCorners& seeds) {
   if (budget <= 0 || !kf.frame || !other.frame) return 0;
   const Frame& fa = *kf.frame;
   const Frame& fb = *other.frame;
@@ -481,17 +497,8 @@ int MapMaker::addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget) {
   int created = 0;
   for (int level = 0; level < kPyramidLevels && created < budget; ++level) {
     const PyramidLevel& la = fa.level(level);
-    // Candidates: corners with a good Shi-Tomasi score, away from existing measurements.
-    std::vector<std::pair<double, int>> candidates;
-    const double min_score = config_.min_shi_tomasi / double(1 << level);
-    for (std::size_t i = 0; i < la.corners.size(); ++i) {
-      const Corner& c = la.corners[i];
-      const Eigen::Vector2d p0(levelToZero(c.x, level), levelToZero(c.y, level));
-      if (occupied_a.near(p0)) continue;
-      const double score = shiTomasiScore(la.image, c.x, c.y);
-      if (score >= min_score) candidates.emplace_back(score, static_cast<int>(i));
-    }
-    std::sort(candidates.begin(), candidates.end(), std::greater<>());
+    // Candidates: corners with a good Shi-Tomasi score (seeds), away from existing measurements (below).
+    const std::vector<std::pair<double, int>>& candidates = seeds[static_cast<std::size_t>(level)];
     const int level_budget = std::max(1, (budget - created) / (kPyramidLevels - level));
     int level_created = 0;
     for (const auto& [score, index] : candidates) {

@@ -40,6 +40,10 @@ struct TrackerRunOptions {
   /// later frame while it answers no, each answer recorded). Needs the tracker in InitMode::Explicit.
   std::optional<std::pair<std::size_t, std::size_t>> init_frames;
   bool gravity_from_ground_truth = true;
+  /// Once the initialisation has its two keyframes, wait for the mapper to build the map before the next frame, as
+  /// PTAM builds it in its tracking thread: flat out, frames would otherwise run on for the ~0.3 s it takes and the
+  /// map would arrive already behind the camera.
+  bool wait_for_initial_map = false;
   /// s to wait at the end for the mapper to finish what is queued (so that the final map is complete).
   double final_mapping_wait = 10.0;
   /// Called after every frame (progress, live figures).

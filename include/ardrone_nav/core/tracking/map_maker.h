@@ -127,7 +127,11 @@ class MapMaker {
   void doStatistics(const std::vector<PointStatistic>& statistics);
   bool doIdleWork();
   void publish();
-  int addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget);
+  /// Per level, the keyframe's corners good enough to seed points (Shi-Tomasi score, index), best first.
+  using SeedCorners = std::vector<std::vector<std::pair<double, int>>>;
+  SeedCorners seedCorners(const KeyFrame& kf) const;
+  /// New points of @p kf against @p other; @p seeds from seedCorners(kf), computed once for all the neighbours.
+  int addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget, const SeedCorners& seeds);
   int refinePoints(int budget);
   void computeDescriptors(KeyFrame& kf) const;
   void cullPoints();
