@@ -274,7 +274,7 @@ class RenderSequence(TempDirTest):
         cases = [
             (["--trajectory", os.path.join(self.tmp, "missing.tum")], "missing.tum: cannot read the trajectory file"),
             (["--trajectory", bad], "bad.tum:3: expected 8 fields"),
-            (["--trajectory", body, "--start", "10.0"], "--start 10.000000: the first frame's rows need"),
+            (["--trajectory", body, "--start", "10.0"], "start 10.000000: the first frame's rows need"),
             (["--trajectory", body, "--start", "10.3", "--duration", "1"], "but it ends at 10.500000 s"),
         ]
         for args, message in cases:

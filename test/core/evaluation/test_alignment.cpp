@@ -204,10 +204,13 @@ TEST(Ate, DegenerateTrajectoriesAreErrorsNotNan) {
   const auto apart = absoluteTrajectoryError(later, gt);
   ASSERT_FALSE(apart.ok());
   EXPECT_NE(apart.error().message.find("within 0.02 s"), std::string::npos) << apart.error().message;
-  // A straight line: the rotation about it is free.
+  // A straight line: the positions leave the rotation about it free, and the orientations fix it instead.
   Trajectory line;
   for (int i = 0; i < 20; ++i) line.push_back({i * 0.1, transform(Eigen::Vector3d::UnitZ(), 0, Eigen::Vector3d(i, 0, 0))});
-  EXPECT_FALSE(absoluteTrajectoryError(line, line).ok());
+  const auto on_line = absoluteTrajectoryError(line, line);
+  ASSERT_TRUE(on_line.ok()) << on_line.error().message;
+  EXPECT_TRUE(on_line.value().rotation_from_orientations);
+  EXPECT_LT(on_line.value().rmse, 1e-9);
 }
 
 TEST(Associate, NearestWithinTheLimitEachGroundTruthPoseOnce) {

@@ -91,11 +91,12 @@ TEST_F(FoldersTest, CastleFolderReadsBack) {
   EXPECT_EQ(camera.value().height, 480);
   EXPECT_DOUBLE_EQ(camera.value().fx, 700.0);
   EXPECT_DOUBLE_EQ(camera.value().cy, 240.0);
-  // Castle-simu's camera travels on a straight line (position singular values 1.1 m and 2e-7 m): a position-only
-  // alignment cannot fix the rotation about that line, and the ATE says so instead of returning an arbitrary one.
+  // Castle-simu's camera travels on a straight line (position singular values 1.1 m and 2e-7 m): the positions
+  // cannot fix the rotation about that line, so the ATE takes it from the orientations, and says so.
   const auto ate = absoluteTrajectoryError(truth, truth);
-  ASSERT_FALSE(ate.ok());
-  EXPECT_NE(ate.error().message.find("one line"), std::string::npos) << ate.error().message;
+  ASSERT_TRUE(ate.ok()) << ate.error().message;
+  EXPECT_TRUE(ate.value().rotation_from_orientations);
+  EXPECT_LT(ate.value().rmse, 1e-9);
   AteOptions none;
   none.alignment = AlignmentKind::kNone;
   const auto same = absoluteTrajectoryError(truth, truth, none);
