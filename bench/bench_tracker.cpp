@@ -73,7 +73,8 @@ const Flight& flight(bool real_camera) {
     std::exit(1);
   }
   auto renderer = sequences::SequenceRenderer::create(
-      world.value(), body.value(), real_camera ? sequences::SequenceRenderOptions{} : sequences::SequenceRenderOptions::clean());
+      world.value(), body.value(),
+      real_camera ? sequences::SequenceRenderOptions{} : sequences::SequenceRenderOptions::clean());
   if (!renderer) std::exit(1);
   for (std::size_t k = 0; k < renderer.value()->frames(); ++k) {
     cv::Mat grey;
@@ -133,10 +134,20 @@ sequences::TrackerRunResult pass(const Flight& f, bool realtime) {
   return run ? run.value() : sequences::TrackerRunResult{};
 }
 
+// The paced passes over the clean flight, shared by BM_TrackerFrame/paced:1 and the two mapper benchmarks (a pass
+// is 32 s of wall time): the n-th repetition of each reads the n-th pass.
+const sequences::TrackerRunResult& pacedCleanPass(std::size_t n) {
+  static std::vector<sequences::TrackerRunResult> passes;
+  while (passes.size() <= n) passes.push_back(pass(flight(false), true));
+  return passes[n];
+}
+
 void trackerFrames(benchmark::State& state, bool real_camera, bool realtime) {
   const Flight& f = flight(real_camera);
+  static std::size_t paced_clean_repetition = 0;
   for (auto _ : state) {
-    const sequences::TrackerRunResult run = pass(f, realtime);
+    const sequences::TrackerRunResult run =
+        !real_camera && realtime ? pacedCleanPass(paced_clean_repetition++) : pass(f, realtime);
     std::vector<double> ms, searched, found, inliers;
     for (const auto& r : run.frames) {
       if (!r.result.pose_valid) continue;
@@ -158,15 +169,21 @@ void trackerFrames(benchmark::State& state, bool real_camera, bool realtime) {
 }
 
 void BM_TrackerFrame(benchmark::State& state) { trackerFrames(state, false, state.range(0) == 1); }
-BENCHMARK(BM_TrackerFrame)->ArgName("paced")->Arg(0)->Arg(1)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackerFrame)
+    ->ArgName("paced")
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(1)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond);
 
 void BM_TrackerFrameRealCamera(benchmark::State& state) { trackerFrames(state, true, true); }
 BENCHMARK(BM_TrackerFrameRealCamera)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 void BM_MapperKeyframeInsertion(benchmark::State& state) {
-  const Flight& f = flight(false);
+  static std::size_t repetition = 0;
   for (auto _ : state) {
-    const sequences::TrackerRunResult run = pass(f, true);
+    const sequences::TrackerRunResult& run = pacedCleanPass(repetition++);
     report(state, run.mapping.insertion_ms);
     state.counters["descriptors_ms"] = sequences::quantile(run.mapping.descriptor_ms, 0.5);
     state.counters["keyframes"] = static_cast<double>(run.mapping.insertion_ms.size());
@@ -175,9 +192,9 @@ void BM_MapperKeyframeInsertion(benchmark::State& state) {
 BENCHMARK(BM_MapperKeyframeInsertion)->Iterations(1)->UseManualTime()->Unit(benchmark::kMillisecond);
 
 void BM_MapperLocalBundleAdjustment(benchmark::State& state) {
-  const Flight& f = flight(false);
+  static std::size_t repetition = 0;
   for (auto _ : state) {
-    const sequences::TrackerRunResult run = pass(f, true);
+    const sequences::TrackerRunResult& run = pacedCleanPass(repetition++);
     report(state, run.mapping.local_ba_ms);
     state.counters["map_points"] = sequences::quantile(
         std::vector<double>(run.mapping.local_ba_points.begin(), run.mapping.local_ba_points.end()), 0.5);

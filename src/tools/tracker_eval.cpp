@@ -5,11 +5,11 @@
 //                [--max-frames N] [--no-gravity] [--synchronous-mapping] [--quiet]
 //
 // The frames are preloaded, then fed flat out (the first map built before the next frame, as PTAM builds it in its
-// tracking thread), or at their timestamps with --realtime, so that the mapping thread
-// gets only the time it would get in flight. Initialisation is automatic (the second keyframe as soon as the
-// parallax suffices) unless --init-frames gives the two keyframes (startInit before frame I, finishInit after
-// frame J, retried on each later frame while it answers no). --readout-ms: the camera's rolling-shutter readout
-// (40 for the AR.Drone 2.0's front camera and render_sequence's default; 0, the default, for a global shutter).
+// tracking thread), or at their timestamps with --realtime, so that the mapping thread gets only the time it would
+// get in flight. Initialisation is automatic (the second keyframe as soon as the parallax suffices) unless
+// --init-frames gives the two keyframes (startInit before frame I, finishInit after frame J, retried on each later
+// frame while it answers no). --readout-ms: the camera's rolling-shutter readout (40 for the AR.Drone 2.0's front
+// camera and render_sequence's default; 0, the default, for a global shutter).
 // The first keyframe's gravity comes from groundtruth.txt's attitude when the folder has one (--no-gravity: the
 // camera is taken to look horizontally). --synchronous-mapping: the mapper's work done between frames, so that
 // the result does not depend on timing (for comparisons; not how it flies).

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -215,10 +216,11 @@ std::string MapMaker::load(const std::string& path) {
     if (error.empty()) {
       const CameraParameters& mine = camera_.parameters();
       // Every parameter: a map made through another principal point or distortion would be searched off by pixels.
-      const double a[] = {camera.fx, camera.fy, camera.cx, camera.cy, camera.k1, camera.k2, camera.p1, camera.p2, camera.k3};
+      const double a[] = {camera.fx, camera.fy, camera.cx, camera.cy, camera.k1,
+                          camera.k2, camera.p1, camera.p2, camera.k3};
       const double b[] = {mine.fx, mine.fy, mine.cx, mine.cy, mine.k1, mine.k2, mine.p1, mine.p2, mine.k3};
       bool same = camera.width == mine.width && camera.height == mine.height;
-      for (int i = 0; i < 9; ++i) same = same && std::abs(a[i] - b[i]) <= 1e-6 * std::max(1.0, std::abs(b[i]));
+      for (std::size_t i = 0; i < std::size(a); ++i) same = same && std::abs(a[i] - b[i]) <= 1e-6 * std::max(1.0, std::abs(b[i]));
       if (!same) {
         error = path + ": the map was made with another camera (" + std::to_string(camera.width) + "x" +
                 std::to_string(camera.height) + ", fx " + std::to_string(camera.fx) + " fy " +

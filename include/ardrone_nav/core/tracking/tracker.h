@@ -2,11 +2,11 @@
  * @file tracker.h
  * @brief The visual tracker: PTAM-style keyframe SLAM on a monocular camera, ROS-free.
  *
- * Per frame (track()): the pyramid is built once, corners lazily per level (Frame); without a map the Initializer runs; with
- * one, the map's points are projected with the pose prior (the caller's, e.g. the state estimator's prediction at
- * the image's capture time, or a decaying constant-velocity model), searched coarse-to-fine with warped patches
- * (a coarse stage at the two coarsest levels with a wide radius when the motion is large, then a fine stage on up
- * to max_points, 1100), and the pose is found by robust Gauss-Newton with a rolling-shutter projection. The
+ * Per frame (track()): the pyramid is built once, corners lazily per level (Frame); without a map the Initializer
+ * runs; with one, the map's points are projected with the pose prior (the caller's, e.g. the state estimator's
+ * prediction at the image's capture time, or a decaying constant-velocity model), searched coarse-to-fine with warped
+ * patches (a coarse stage at the two coarsest levels with a wide radius when the motion is large, then a fine stage
+ * on up to max_points, 1100), and the pose is found by robust Gauss-Newton with a rolling-shutter projection. The
  * found/searched share gives the state GOOD / DODGY / LOST; a LOST frame is relocalised against the keyframes.
  * Keyframes go to the mapping thread (MapMaker), which the tracker owns; tracking never waits for it.
  *
