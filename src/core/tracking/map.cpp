@@ -102,9 +102,10 @@ void Map::clear() {
   points.clear();
 }
 
-std::shared_ptr<const MapSnapshot> MapSnapshot::of(const Map& map, std::uint64_t version) {
+std::shared_ptr<const MapSnapshot> MapSnapshot::of(const Map& map, std::uint64_t version, double unit) {
   auto s = std::make_shared<MapSnapshot>();
   s->version = version;
+  s->unit = unit;
   s->keyframes.reserve(map.keyframes.size());
   for (const auto& kf : map.keyframes) {
     KeyFrameView v;

@@ -195,6 +195,7 @@ void MapMaker::reset() {
     map_.clear();
     refine_queue_.clear();
     global_ba_needed_ = false;
+    unit_ = 1.0;
     publish();
   });
 }
@@ -230,6 +231,7 @@ std::string MapMaker::load(const std::string& path) {
     }
     if (error.empty()) {
       map_ = std::move(loaded);
+      unit_ = 1.0;
       for (auto& kf : map_.keyframes) computeDescriptors(*kf);
       refine_queue_.clear();
       global_ba_needed_ = false;
@@ -267,14 +269,37 @@ MappingStats MapMaker::stats() const {
   return stats_;
 }
 
+void MapMaker::holdScale() {
+  if (!config_.hold_scale || map_.keyframes.empty()) return;
+  KeyFrame* first = nullptr;
+  for (auto& kf : map_.keyframes)
+    if (kf->fixed) first = kf.get();
+  // The first keyframe sits at the origin: scaling the world about it keeps its pose. Without it (culled, or a
+  // loaded map without one) or with too few of its points left, the unit is left alone.
+  if (first == nullptr || first->measurements.size() < 20 || first->camera_from_world.translation().norm() > 1e-9) {
+    return;
+  }
+  map_.updateMeanDepth(*first);
+  const double s = 1.0 / first->mean_depth;
+  if (!std::isfinite(s) || s <= 0.0 || std::abs(s - 1.0) < 1e-4) return;
+  for (auto& [id, p] : map_.points) p.position *= s;
+  for (auto& kf : map_.keyframes) {
+    kf->camera_from_world.translation() *= s;
+    kf->velocity.head<3>() *= s;
+    kf->mean_depth *= s;
+  }
+  unit_ *= s;
+}
+
 void MapMaker::publish() {
-  auto s = MapSnapshot::of(map_, ++version_);
+  auto s = MapSnapshot::of(map_, ++version_, unit_);
   std::lock_guard<std::mutex> lock(mutex_);
   snapshot_ = std::move(s);
 }
 
 void MapMaker::doInitialise(const InitResult& init) {
   map_.clear();
+  unit_ = 1.0;
   refine_queue_.clear();
   auto first = std::make_unique<KeyFrame>();
   first->id = map_.next_keyframe_id++;
@@ -399,6 +424,7 @@ void MapMaker::doAddKeyFrame(KeyFrameCandidate& candidate) {
   const int kf_id = kf.id;  // the culling may remove the keyframe itself
   const BundleAdjustmentResult local = ba_.adjust(map_, localWindow(kf));
   for (auto& k : map_.keyframes) map_.updateMeanDepth(*k);
+  holdScale();
   cullPoints();
   cullKeyFrames();
   // The relocaliser's descriptors last, of the measurements that survived the adjustment and the culling: the
@@ -445,6 +471,7 @@ bool MapMaker::doIdleWork() {
     const BundleAdjustmentResult r = global.adjust(map_, all, config_.synchronous ? nullptr : &abort_);
     if (r.aborted) global_ba_needed_ = true;
     for (auto& k : map_.keyframes) map_.updateMeanDepth(*k);
+    holdScale();
     publish();
     std::lock_guard<std::mutex> lock(mutex_);
     ++stats_.global_ba_runs;

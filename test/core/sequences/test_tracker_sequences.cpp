@@ -56,13 +56,12 @@ TEST(TrackerSequences, FastFlight) {
   std::printf("fast flight (1 m/s, 60 deg/s): %.1f %% of frames tracked, ATE %.2f mm\n", 100.0 * trackedShare(r),
               ate.value().rmse * 1e3);
   EXPECT_GE(trackedShare(r), 0.90);
-  // Issue 10 asks for 5 cm here and this tracker does not meet it: the flight starts from a hover, then
-  // accelerates and turns, and the map the automatic initialisation takes there (at 2-4 deg of parallax, estimated
-  // unreliably while a turn cancels the translation's flow) bends the rest. This render gives ~170 mm; over four
-  // render seeds 30-180 mm (median 110), 9-65 mm (median 21) with 6 deg, which comes too late for the slow starts
-  // (docs/tracker.md, "Known limits"). The bound catches what failing looks like: without the rolling-shutter
-  // model this flight gives ~490 mm.
-  EXPECT_LE(ate.value().rmse, 0.250);
+  // Issue 10's bound, 5 cm. The flight starts from a hover, then accelerates and turns; the map the automatic
+  // initialisation takes there (2-4 deg of parallax) has depths that the first keyframes with a wider baseline
+  // correct by tens of %, which used to drift the unit (this render: ~170 mm). The mapper now holds the unit at
+  // the first keyframe's median depth (MapMakerConfig::hold_scale): ~34 mm here, 19-52 mm over four render seeds
+  // (docs/tracker.md, "Figures"). Without the rolling-shutter model this flight gives ~490 mm.
+  EXPECT_LE(ate.value().rmse, 0.050);
 }
 
 TEST(TrackerSequences, RelocalisesWhenATexturelessViewEnds) {

@@ -118,12 +118,15 @@ struct KeyFrameView {
 /// An immutable state of the map, published by the mapper.
 struct MapSnapshot {
   std::uint64_t version = 0;
+  /// The product of the scale changes MapMakerConfig::hold_scale made since the map was made: a pose the tracker
+  /// holds from an older snapshot is brought to this one's unit by the ratio of the two.
+  double unit = 1.0;
   std::vector<KeyFrameView> keyframes;
   std::vector<PointView> points;
   /// Index in keyframes of every keyframe id.
   std::unordered_map<int, int> keyframe_index;
 
-  static std::shared_ptr<const MapSnapshot> of(const Map& map, std::uint64_t version);
+  static std::shared_ptr<const MapSnapshot> of(const Map& map, std::uint64_t version, double unit = 1.0);
 };
 
 }  // namespace tracking

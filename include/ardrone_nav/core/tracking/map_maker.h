@@ -35,6 +35,12 @@ namespace tracking {
 
 struct MapMakerConfig {
   bool synchronous = false;          ///< do the work in the caller's thread (tests); no thread is started
+  /// After every adjustment, scale the map about the first keyframe (the origin) so that the median depth of its
+  /// points is 1 again: the unit stays what the initialisation defined (the first view's median depth), while
+  /// the adjustments of a young map, made from 1-3 deg of parallax, would otherwise let it wander by tens of %
+  /// as keyframes with a wider baseline arrive (the bundle adjustment fixes the first keyframe's pose, not the
+  /// scale).
+  bool hold_scale = true;
   int max_queue = 3;                 ///< keyframes waiting; more are refused
   int max_keyframes = 80;            ///< beyond this the most redundant keyframe is removed
   int local_window = 5;              ///< keyframes adjusted by local BA: the new one and its nearest (PTAM: 5)
@@ -127,6 +133,8 @@ class MapMaker {
   void doStatistics(const std::vector<PointStatistic>& statistics);
   bool doIdleWork();
   void publish();
+  /// hold_scale: the map scaled about the origin back to a median depth of 1 in the first keyframe.
+  void holdScale();
   /// Per level, the keyframe's corners good enough to seed points (Shi-Tomasi score, index), best first.
   using SeedCorners = std::vector<std::vector<std::pair<double, int>>>;
   SeedCorners seedCorners(const KeyFrame& kf) const;
@@ -146,6 +154,7 @@ class MapMaker {
   // Owned by the mapping thread (or the caller in synchronous mode).
   Map map_;
   std::uint64_t version_ = 0;
+  double unit_ = 1.0;  ///< MapSnapshot::unit (mapping thread)
   bool global_ba_needed_ = false;
   std::deque<int> refine_queue_;  ///< new points to look for in other keyframes
   std::deque<std::pair<double, double>> cpu_samples_;  ///< (wall s, thread cpu s)
