@@ -181,6 +181,10 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${_sim_test} ardrone_nav_sim)
     endif()
   endforeach()
+  # The tracker's flight inputs are checked against the estimator's own SLAM geometry (test code only).
+  if(TARGET test_tracking_flight_inputs)
+    target_link_libraries(test_tracking_flight_inputs ardrone_nav_estimation)
+  endif()
 
   # The core includes no header of any catkin package (and none of this package's generated messages).
   add_test(NAME core_ros_free

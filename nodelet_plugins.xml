@@ -20,4 +20,12 @@
       geofence and low-battery fallbacks (docs/autopilot.md).
     </description>
   </class>
+  <class name="ardrone_nav/Tracker" type="ardrone_nav::TrackerNodelet" base_class_type="nodelet::Nodelet">
+    <description>
+      The visual tracker: PTAM-style monocular keyframe SLAM on the front camera, on its own thread, with the
+      estimator's odometry as the pose prior and the navdata attitude for gravity: tracker/pose, tracker/state,
+      the map points and keyframes in the metric map frame, the debug image; services tracker/reset, start_init,
+      finish_init, save_map, load_map (docs/tracker.md).
+    </description>
+  </class>
 </library>

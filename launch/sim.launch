@@ -4,8 +4,9 @@
        roslaunch ardrone_nav sim.launch rviz:=true                        # with rviz (and the camera image)
        roslaunch ardrone_nav sim.launch plan:=square.plan navdata_delay:=0.1 real_time_factor:=0.5
      then: rosservice call /autopilot/start (a plan given here is loaded, not started). scripts/run flies a whole
-     mission with it and writes a report. Video is rendered and streamed only with rviz or video:=true: the
-     navdata-only stack does not use it. -->
+     mission with it and writes a report. The Tracker runs by default (tracker:=false: navdata only), and video is
+     rendered and streamed whenever it runs or rviz does (video:=true forces it). The front camera renders what the
+     real one does (docs/drone-figures.md): rolling shutter and motion blur are on unless turned off here. -->
 <launch>
   <!-- the simulator -->
   <arg name="world" default="$(find ardrone_nav)/worlds/room.yaml"/>
@@ -38,7 +39,13 @@
   <arg name="estimator_required" default="true"/>
   <arg name="rviz" default="false"/>
   <arg name="rviz_config" default="$(find ardrone_nav)/rviz/ardrone_nav.rviz"/>
-  <arg name="video" default="$(arg rviz)"/>
+  <arg name="tracker" default="true"/>
+  <arg name="tracker_init_mode" default="explicit"/>
+  <arg name="tracker_prior" default="true"/>
+  <arg name="video" default="$(eval arg('rviz') or arg('tracker'))"/>
+  <!-- the front camera's effects (cfg of the simulator: docs/simulator.md) -->
+  <arg name="rolling_shutter" default="true"/>
+  <arg name="motion_blur" default="true"/>
 
   <param name="use_sim_time" value="true"/>
   <node pkg="ardrone_nav" type="ardrone_sim" name="ardrone_sim" output="screen" required="true">
@@ -53,6 +60,8 @@
     <param name="start_y" value="$(arg start_y)"/>
     <param name="start_yaw" value="$(arg start_yaw)"/>
     <param name="video" value="$(arg video)"/>
+    <param name="rolling_shutter" value="$(arg rolling_shutter)"/>
+    <param name="motion_blur" value="$(arg motion_blur)"/>
     <param name="navdata_delay" value="$(arg navdata_delay)"/>
     <param name="navdata_jitter" value="$(arg navdata_jitter)"/>
     <param name="command_delay" value="$(arg command_delay)"/>
@@ -77,5 +86,8 @@
     <arg name="estimator_required" value="$(arg estimator_required)"/>
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="rviz_config" value="$(arg rviz_config)"/>
+    <arg name="tracker" value="$(arg tracker)"/>
+    <arg name="tracker_init_mode" value="$(arg tracker_init_mode)"/>
+    <arg name="tracker_prior" value="$(arg tracker_prior)"/>
   </include>
 </launch>

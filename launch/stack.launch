@@ -1,5 +1,5 @@
-<!-- The ground stack in one nodelet manager: Driver, StateEstimator and Autopilot (zero-copy between them), and
-     rviz as an option. Included by sim.launch (the simulated drone) and ardrone.launch (a real one), which set
+<!-- The ground stack in one nodelet manager: Driver, Tracker, StateEstimator and Autopilot (zero-copy between
+     them), and rviz as an option. tracker:=false flies on navdata alone (the driver then need not stream video). Included by sim.launch (the simulated drone) and ardrone.launch (a real one), which set
      /use_sim_time; use those. Each part is its own launch file: driver.launch, estimator.launch, autopilot.launch. -->
 <launch>
   <arg name="manager" default="ardrone_manager"/>
@@ -10,6 +10,10 @@
   <arg name="video_port" default="5555"/>
   <arg name="enable_video" default="true"/>
   <arg name="outdoor" default="false"/>
+  <!-- the visual tracker -->
+  <arg name="tracker" default="true"/>
+  <arg name="tracker_init_mode" default="explicit"/>
+  <arg name="tracker_prior" default="true"/>
   <!-- the autopilot -->
   <arg name="plan_directory" default="$(find ardrone_nav)/flightplans"/>
   <arg name="plan" default=""/>
@@ -33,6 +37,12 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="start_manager" value="false"/>
     <arg name="required" value="$(arg estimator_required)"/>
+  </include>
+  <include if="$(arg tracker)" file="$(find ardrone_nav)/launch/tracker.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="start_manager" value="false"/>
+    <arg name="init_mode" value="$(arg tracker_init_mode)"/>
+    <arg name="use_prior" value="$(arg tracker_prior)"/>
   </include>
   <include file="$(find ardrone_nav)/launch/autopilot.launch">
     <arg name="manager" value="$(arg manager)"/>

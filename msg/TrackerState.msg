@@ -12,7 +12,18 @@ uint8 state
 uint32 inliers                  # map points matched in this frame
 uint32 keyframes                # in the map
 uint32 map_points               # in the map
-float32 mean_depth              # SLAM units, mean depth of the inliers (the map is scaled so that it starts at 1)
+float32 mean_depth              # SLAM units, median depth of the inliers (the map is scaled so that it starts at 1)
+uint32 searched                 # map points searched for in this frame (inliers / searched gives GOOD / DODGY)
+
+# While INITIALIZING: why there is no map yet (init_reason: the core's InitReason name, e.g. "too_little_parallax",
+# "not_started", "none"), and the message that explains it
+string init_reason
+string init_message
+
+# Counters since the tracker started (or since tracker/reset)
+uint32 frames_dropped           # images that arrived while the tracking thread was busy (queue 1: newest kept)
+uint32 relocalisations          # recoveries from LOST
+uint32 init_retries             # first keyframes taken again
 
 # Timing (ms of wall time for this frame)
 float32 track_ms

@@ -9,7 +9,7 @@ namespace core {
 namespace {
 
 // Phases of autoInit / autoTakeover (tum_ardrone's KIAutoInit stages).
-enum InitPhase { kRise = 1, kWaitFirst, kMove, kWaitGood };
+enum InitPhase { kRise = 1, kWaitFirst, kMove, kWaitGood, kGroundFirst };
 
 std::string noTrackerMessage(CommandType t) {
   return std::string(commandName(t)) +
@@ -418,6 +418,11 @@ Executor::StepResult Executor::stepInit(Active& a, const ExecutorInput& in, std:
         return StepResult::Failed;
       }
       a.phase = kWaitFirst;
+    } else if (options_.init_on_ground && in.flight_state == FlightState::Landed) {
+      // The first keyframe on the ground, then the takeoff (see ExecutorOptions::init_on_ground).
+      pending_actions_.push_back(ActionType::TrackerStartInit);
+      a.ground_first = true;
+      a.phase = kGroundFirst;
     } else {
       pending_actions_.push_back(ActionType::Takeoff);
       a.phase = kRise;
@@ -431,10 +436,36 @@ Executor::StepResult Executor::stepInit(Active& a, const ExecutorInput& in, std:
   }
   const double t = in.now - a.phase_start;
   switch (a.phase) {
+    case kGroundFirst:
+      setFirmwareHover();
+      if (t >= options_.init_ground_delay) {
+        pending_actions_.push_back(ActionType::Takeoff);
+        a.phase = kRise;
+        a.phase_start = in.now;
+      }
+      return StepResult::Running;
     case kRise: {
       setFirmwareHover();
       const bool up = in.flight_state == FlightState::Flying || in.flight_state == FlightState::Unknown;
-      if (t >= rise_s && up) {
+      if (t >= rise_s && up && a.ground_first) {
+        // The second keyframe at the hover, if the tracker kept the first one through the takeoff. A retry
+        // alternates from here: the next attempt climbs, as tum_ardrone's first one does.
+        a.ground_first = false;
+        a.up = false;
+        if (in.tracker_state == TrackerState::Initializing) {
+          pending_actions_.push_back(ActionType::TrackerFinishInit);
+          a.phase = kWaitGood;
+          a.phase_start = in.now;
+        } else {
+          return retryInit(a, in,
+                           in.tracker_state == TrackerState::Unknown
+                               ? std::string("no tracker/state from the tracker after the first keyframe on the "
+                                             "ground (is it running, and does it get images?)")
+                               : std::string("the tracker is ") + toString(in.tracker_state) +
+                                     " instead of initializing after the takeoff",
+                           events);
+        }
+      } else if (t >= rise_s && up) {
         a.phase = kWaitFirst;
         a.phase_start = in.now;
       } else if (t >= std::max(rise_s, options_.takeoff_timeout)) {

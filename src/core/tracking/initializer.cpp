@@ -181,6 +181,16 @@ void Initializer::reset() {
   alive_pixels_.clear();
   frames_ = 0;
   median_disparity_ = 0.0;
+  first_attitude_valid_ = last_attitude_valid_ = false;
+}
+
+void Initializer::setAttitude(const Eigen::Matrix3d* world_from_camera) {
+  last_attitude_valid_ = world_from_camera != nullptr;
+  if (world_from_camera) last_attitude_ = *world_from_camera;
+  if (frames_ == 0) {  // the first keyframe's
+    first_attitude_valid_ = last_attitude_valid_;
+    first_attitude_ = last_attitude_;
+  }
 }
 
 bool Initializer::start(const std::shared_ptr<const Frame>& frame, const Eigen::Matrix3d& gravity_from_camera,
@@ -317,9 +327,15 @@ InitResult Initializer::attempt(double min_parallax_deg) {
         residual[i] = std::acos(std::clamp(b1[i].dot(R * b0[i]), -1.0, 1.0)) * f;
       med = median(residual);
     }
-    if (med < config_.rotation_only_residual_px && median_disparity_ >= config_.rotation_min_disparity_px) {
+    // The gyros' relative rotation, when both frames have an attitude (second <- first).
+    const bool prior = first_attitude_valid_ && last_attitude_valid_;
+    const double disagreement =
+        prior ? logSO3(R * (last_attitude_.transpose() * first_attitude_).transpose()).norm() * kRadToDeg : 0.0;
+    if (med < config_.rotation_only_residual_px && median_disparity_ >= config_.rotation_min_disparity_px &&
+        !(prior && disagreement > config_.rotation_prior_tolerance_deg)) {
       msg << "pure rotation: a rotation of " << logSO3(R).norm() * kRadToDeg << " deg explains the trails to "
           << med << " px (median), nothing to triangulate";
+      if (prior) msg << " (the gyros agree to " << disagreement << " deg)";
       return fail(InitReason::PureRotation);
     }
   }
@@ -460,6 +476,29 @@ InitResult Initializer::attempt(double min_parallax_deg) {
         << inlier_count << " " << (out.homography_chosen ? "homography" : "essential-matrix")
         << " inliers triangulate (need " << config_.min_points << ")";
     return fail(InitReason::TooLittleParallax);
+  }
+  // Two decompositions that triangulate about as well (a homography of a plane seen head-on from a small motion)
+  // are told apart by the gyros when they agree with one rotation only.
+  if (second_good > config_.ambiguity_ratio * recs[static_cast<std::size_t>(best)].good && first_attitude_valid_ &&
+      last_attitude_valid_) {
+    const Eigen::Matrix3d R_gyro = last_attitude_.transpose() * first_attitude_;
+    std::vector<double> off(motions.size());
+    for (std::size_t k = 0; k < motions.size(); ++k)
+      off[k] = logSO3(motions[k].first * R_gyro.transpose()).norm() * kRadToDeg;
+    int closest = -1;
+    for (std::size_t k = 0; k < recs.size(); ++k) {
+      if (recs[k].good < config_.min_points) continue;
+      if (closest < 0 || off[k] < off[static_cast<std::size_t>(closest)]) closest = static_cast<int>(k);
+    }
+    bool alone = closest >= 0 && off[static_cast<std::size_t>(closest)] <= config_.rotation_prior_tolerance_deg;
+    for (std::size_t k = 0; alone && k < recs.size(); ++k) {
+      if (static_cast<int>(k) == closest || recs[k].good <= config_.ambiguity_ratio * recs[static_cast<std::size_t>(closest)].good) continue;
+      alone = off[k] > 2.0 * config_.rotation_prior_tolerance_deg;
+    }
+    if (alone) {
+      best = closest;
+      second_good = 0;
+    }
   }
   const Reconstruction& rec = recs[static_cast<std::size_t>(best)];
   if (second_good > config_.ambiguity_ratio * rec.good) {

@@ -120,6 +120,43 @@ InitResult Tracker::finishInit() {
   return r;
 }
 
+std::string Tracker::setThresholds(const TrackerConfig& c) {
+  const auto check = [](const char* name, double v, double lo, double hi) -> std::string {
+    if (std::isfinite(v) && v >= lo && v <= hi) return "";
+    return std::string(name) + " = " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
+           std::to_string(hi) + "]";
+  };
+  for (const std::string& e :
+       {check("max_points", c.max_points, 50, 5000), check("fine_radius", c.fine_radius, 1, 30),
+        check("fine_radius_no_coarse", c.fine_radius_no_coarse, 1, 30), check("good_share", c.good_share, 0.01, 1),
+        check("lost_share", c.lost_share, 0, 1), check("min_inliers", c.min_inliers, 6, 1000),
+        check("lost_frames", c.lost_frames, 1, 1000),
+        check("keyframe_min_interval", c.keyframe_min_interval, 0.01, 60),
+        check("keyframe_min_interval_view_change", c.keyframe_min_interval_view_change, 0.01, 60),
+        check("keyframe_distance", c.keyframe_distance, 0.001, 10),
+        check("keyframe_metric_distance", c.keyframe_metric_distance, 0.01, 100),
+        check("keyframe_view_change", c.keyframe_view_change, 0, 1)}) {
+    if (!e.empty()) return e;
+  }
+  if (c.lost_share > c.good_share) {
+    return "lost_share " + std::to_string(c.lost_share) + " is above good_share " + std::to_string(c.good_share);
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  config_.max_points = c.max_points;
+  config_.fine_radius = c.fine_radius;
+  config_.fine_radius_no_coarse = c.fine_radius_no_coarse;
+  config_.good_share = c.good_share;
+  config_.lost_share = c.lost_share;
+  config_.min_inliers = c.min_inliers;
+  config_.lost_frames = c.lost_frames;
+  config_.keyframe_min_interval = c.keyframe_min_interval;
+  config_.keyframe_min_interval_view_change = c.keyframe_min_interval_view_change;
+  config_.keyframe_distance = c.keyframe_distance;
+  config_.keyframe_metric_distance = c.keyframe_metric_distance;
+  config_.keyframe_view_change = c.keyframe_view_change;
+  return "";
+}
+
 std::string Tracker::saveMap(const std::string& path) {
   // The mapper alone (thread-safe): tracking goes on while the mapper finishes what it is doing and writes.
   if (mapper_.snapshot()->keyframes.empty()) return "no map to save";
@@ -144,6 +181,7 @@ TrackResult Tracker::track(const cv::Mat& grey, double time, const TrackInput& i
   const std::shared_ptr<const Frame> frame = Frame::create(grey, time, config_.frame);
   const double frame_ms = msSince(t0);
   std::lock_guard<std::mutex> lock(mutex_);
+  collect_features_ = input.collect_features;
   TrackResult r = trackFrame(frame, input);
   r.timings.frame = frame_ms;
   r.timings.total = msSince(t0);
@@ -199,6 +237,15 @@ TrackResult Tracker::trackFrame(const std::shared_ptr<const Frame>& frame, const
     have_pose_ = true;
     just_relocalised_ = true;  // the first frame on a new map takes the coarse stage
     state_ = TrackingState::Good;
+    last_unit_ = map->unit;
+  }
+  if (has_map && map->unit != last_unit_) {
+    // The mapper rescaled the map (MapMakerConfig::hold_scale): the pose and motion held from before follow.
+    const double r = map->unit / last_unit_;
+    last_pose_.translation() *= r;
+    velocity_.head<3>() *= r;
+    last_prior_.translation() *= r;
+    last_unit_ = map->unit;
   }
   if (!has_map) {
     if (state_ != TrackingState::Initializing) {
@@ -227,6 +274,12 @@ TrackResult Tracker::trackFrame(const std::shared_ptr<const Frame>& frame, const
     if (dt > 0.0 && dt < 1.0) {
       velocity_ *= config_.velocity_decay;
       prior = expSE3(velocity_ * dt) * last_pose_;
+    }
+    if (input.has_rotation_prior) {
+      // The caller's orientation (gyros), the camera centre where the motion model puts it.
+      const Eigen::Vector3d centre = -(prior.linear().transpose() * prior.translation());
+      prior.linear() = input.world_from_camera_rotation.transpose();
+      prior.translation() = -(prior.linear() * centre);
     }
   }
 
@@ -269,6 +322,7 @@ TrackResult Tracker::trackFrame(const std::shared_ptr<const Frame>& frame, const
 void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const TrackInput& input, TrackResult& result) {
   result.state = TrackingState::Initializing;
   const Eigen::Matrix3d gravity = input.has_gravity ? input.gravity_from_camera : levelCamera();
+  const Eigen::Matrix3d* attitude = input.has_attitude ? &input.attitude_from_camera : nullptr;
   const auto note = [&](InitReason reason, const std::string& message) {
     last_init_reason_ = reason;
     last_init_message_ = message;
@@ -279,12 +333,14 @@ void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const Tr
     note(why.reason, why.message);
     InitResult blank;
     if (!initializer_.start(frame, gravity, &blank)) note(blank.reason, blank.message);
+    initializer_.setAttitude(attitude);
   };
 
   if (config_.init_mode == InitMode::Explicit) {
     if (start_requested_) {
       InitResult why;
       if (initializer_.start(frame, gravity, &why)) {
+        initializer_.setAttitude(attitude);
         start_requested_ = false;
         note(InitReason::TooLittleMotion, "first keyframe taken; waiting for finishInit");
       } else {
@@ -292,6 +348,7 @@ void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const Tr
       }
     } else if (initializer_.started()) {
       const int alive = initializer_.track(frame);
+      initializer_.setAttitude(attitude);
       if (alive < config_.init.min_trails) {
         note(InitReason::TrailsLost, "trails lost: " + std::to_string(alive) + " left");
       }
@@ -308,11 +365,13 @@ void Tracker::initialiseStep(const std::shared_ptr<const Frame>& frame, const Tr
     InitResult why;
     if (!initializer_.start(frame, gravity, &why)) note(why.reason, why.message);
     else note(InitReason::TooLittleMotion, "first keyframe taken");
+    initializer_.setAttitude(attitude);
     result.init_reason = last_init_reason_;
     result.init_message = last_init_message_;
     return;
   }
   const int alive = initializer_.track(frame);
+  initializer_.setAttitude(attitude);
   if (initializer_.framesSinceStart() <= 1) init_disparity_.clear();
   init_disparity_.push_back(initializer_.medianDisparity());
   if (alive < config_.init.min_trails) {
@@ -639,6 +698,12 @@ bool Tracker::trackMap(const Frame& frame, const MapSnapshot& map, Eigen::Isomet
     if (pose.weights[i] > 0.1) ++statistics_[found[i].point->id].found;
   last_found_ = found;
   last_weights_ = pose.weights;
+  if (collect_features_) {
+    result.features.reserve(found.size());
+    for (std::size_t i = 0; i < found.size(); ++i) {
+      result.features.push_back({found[i].pixel.cast<float>(), found[i].level, pose.weights[i] > 0.1});
+    }
+  }
 
   const double share = result.searched > 0 ? double(result.inliers) / double(result.searched) : 0.0;
   if (share < config_.lost_share || result.inliers < config_.min_inliers) return false;

@@ -369,9 +369,53 @@ TEST(Executor, AutoInitWithoutATrackerFailsWithAClearMessage) {
   EXPECT_TRUE(h.hasEvent(Severity::Error, "no tracker is running"));
 }
 
-TEST(Executor, AutoInitDrivesTheMapInitialisation) {
+TEST(Executor, AutoInitOnTheGroundTakesTheFirstKeyframeBeforeTheTakeoff) {
   FakeTracker tracker;
   Harness h({}, &tracker);
+  h.load("autoInit 500 800 4000 0.5\nland");
+  h.in.flight_state = FlightState::Landed;
+  ExecutorOutput out = h.step();
+  EXPECT_EQ(out.actions, std::vector<ActionType>{ActionType::TrackerStartInit});
+  h.in.tracker_state = TrackerState::Initializing;
+  ASSERT_TRUE(h.runUntil([&] { return h.hasAction(ActionType::Takeoff); }, 1.0));
+  EXPECT_NEAR(h.now, 0.5, 0.02);
+  h.in.flight_state = FlightState::Flying;
+  h.at(0, 0, 0.9, 0);
+  // riseMs 4 s of firmware hover, then the second keyframe at the hover: no climb of its own.
+  ASSERT_TRUE(h.runUntil([&] { return h.hasAction(ActionType::TrackerFinishInit); }, 5.0));
+  EXPECT_NEAR(h.now, 4.5, 0.05);
+  EXPECT_EQ(std::count(h.actions.begin(), h.actions.end(), ActionType::TrackerStartInit), 1);
+  h.in.tracker_state = TrackerState::Good;
+  ASSERT_TRUE(h.runUntil([&] { return h.ex.currentCommand()->type == CommandType::Land; }, 1.0));
+  EXPECT_TRUE(h.hasEvent(Severity::Info, "map initialised (attempt 1)"));
+}
+
+TEST(Executor, AutoInitOnTheGroundThatFailsRetriesWithTumsClimb) {
+  FakeTracker tracker;
+  Harness h({}, &tracker);
+  h.load("autoInit 500 800 4000 0.5\nland");
+  h.in.flight_state = FlightState::Landed;
+  h.step();
+  h.in.tracker_state = TrackerState::Initializing;
+  ASSERT_TRUE(h.runUntil([&] { return h.hasAction(ActionType::Takeoff); }, 1.0));
+  h.in.flight_state = FlightState::Flying;
+  h.at(0, 0, 0.9, 0);
+  ASSERT_TRUE(h.runUntil([&] { return h.hasAction(ActionType::TrackerFinishInit); }, 5.0));
+  // The map does not come: after init_good_timeout the hover attempt starts, climbing.
+  ASSERT_TRUE(h.runUntil([&] { return h.hasAction(ActionType::TrackerReset); }, 3.0));
+  EXPECT_TRUE(h.hasEvent(Severity::Warning, "retrying climbing (attempt 2 of 5)"));
+  const auto starts = [&] { return std::count(h.actions.begin(), h.actions.end(), ActionType::TrackerStartInit); };
+  ASSERT_TRUE(h.runUntil([&] { return starts() == 2; }, 2.0));
+  const ExecutorOutput out = h.step();
+  EXPECT_EQ(out.guidance.mode, GuidanceMode::Direct);
+  EXPECT_DOUBLE_EQ(out.guidance.direct.linear_z, 0.3);
+}
+
+TEST(Executor, AutoInitDrivesTheMapInitialisation) {
+  FakeTracker tracker;
+  ExecutorOptions tum;
+  tum.init_on_ground = false;  // tum_ardrone's sequence: the first keyframe at the hover
+  Harness h(tum, &tracker);
   EXPECT_TRUE(h.ex.checkRunnable(parse("autoInit 500 800")).empty());
   h.load("autoInit 500 800 4000 0.5\nland");
   h.in.flight_state = FlightState::Landed;

@@ -65,6 +65,11 @@ struct ExecutorOptions {
   double takeoff_timeout = 15.0;     ///< s after which a takeoff that has not left the ground fails
   double land_timeout = 15.0;        ///< s after which land counts as done even if the drone never says landed
   double init_first_delay = 1.0;     ///< s of hover before autoInit's first keyframe (tum: 1 s)
+  /// autoInit on the ground: the first attempt takes the first keyframe before the takeoff and the second at the
+  /// hover after it (the takeoff's ~0.9 m climb: 10-15 deg of parallax where tum's 0.5 s climb gives 1-3), and the
+  /// map's frame is then anchored where the navdata has not drifted yet. Later attempts are tum_ardrone's.
+  bool init_on_ground = true;
+  double init_ground_delay = 0.5;    ///< s between the first keyframe on the ground and the takeoff
   double init_good_timeout = 2.5;    ///< s for the tracker to report good tracking after the second keyframe
   int init_max_attempts = 5;         ///< map initialisations tried before autoInit fails (tum: forever)
   double init_climb_gaz = 0.6;       ///< gaz of autoInit's climb, times its speed (tum: 0.6)
@@ -179,6 +184,7 @@ class Executor {
     bool reached = false;
     double reached_at = 0.0;
     bool up = true;  // autoInit: climb (true) or descend on this attempt
+    bool ground_first = false;  // autoInit: this attempt's first keyframe was taken on the ground
     int attempts = 0;
   };
 

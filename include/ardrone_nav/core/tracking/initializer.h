@@ -67,6 +67,10 @@ struct InitializerConfig {
   double rotation_only_residual_px = 1.0;
   /// ...while they moved at least this much (px, median).
   double rotation_min_disparity_px = 8.0;
+  /// deg: with the camera's attitude from the gyros at both frames, trails that a rotation explains are still
+  /// taken as translation when that rotation is this far from the measured one (a climb in front of a flat wall
+  /// moves the image as a pitch would; the gyros tell them apart). The navdata attitude is good to ~0.1 deg.
+  double rotation_prior_tolerance_deg = 0.5;
   std::uint64_t seed = 1;
 };
 
@@ -109,6 +113,10 @@ class Initializer {
    */
   bool start(const std::shared_ptr<const Frame>& frame, const Eigen::Matrix3d& gravity_from_camera,
              InitResult* why = nullptr);
+  /// The camera's attitude (world <- camera, any fixed world frame, e.g. the estimator's) at the frame last given
+  /// to start() or track(), from the gyros: the relative rotation it implies tells a translation from a rotation
+  /// that moves the image alike. Call after start() / track(); a frame without one clears it.
+  void setAttitude(const Eigen::Matrix3d* world_from_camera);
   bool started() const { return first_ != nullptr; }
   void reset();
   /// Tracks the trails into @p frame; returns the number still alive.
@@ -128,6 +136,8 @@ class Initializer {
   std::unique_ptr<vpKltOpencv> klt_;
   std::shared_ptr<const Frame> first_, last_;
   Eigen::Matrix3d gravity_from_camera_ = Eigen::Matrix3d::Identity();
+  bool first_attitude_valid_ = false, last_attitude_valid_ = false;
+  Eigen::Matrix3d first_attitude_ = Eigen::Matrix3d::Identity(), last_attitude_ = Eigen::Matrix3d::Identity();
   std::vector<Eigen::Vector2d> start_pixels_;  ///< by trail id
   std::vector<Eigen::Vector2d> previous_pixels_;  ///< by trail id, in the frame before the last (x < 0: none)
   double previous_time_ = 0.0;

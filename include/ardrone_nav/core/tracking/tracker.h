@@ -103,12 +103,30 @@ struct TrackInput {
   /// A pose prior in the SLAM frame (world <- camera) at the image's capture time; else constant velocity.
   bool has_prior = false;
   Eigen::Isometry3d world_from_camera_prior = Eigen::Isometry3d::Identity();
+  /// Without a full prior: the camera's orientation in the SLAM frame (world <- camera) from the caller's attitude
+  /// (gyros) while the map's scale and place are unknown; the position then moves with the constant-velocity model.
+  bool has_rotation_prior = false;
+  Eigen::Matrix3d world_from_camera_rotation = Eigen::Matrix3d::Identity();
   /// The camera's attitude in a gravity-aligned frame (any yaw), averaged over >= 1 s; needed for the first
   /// keyframe (without it the camera is taken to look horizontally with image rows level).
   bool has_gravity = false;
   Eigen::Matrix3d gravity_from_camera = Eigen::Matrix3d::Identity();
+  /// The camera's attitude at this frame (world <- camera, in any fixed world frame, e.g. the estimator's), from
+  /// the gyros: while initialising, the relative rotation between the two keyframes tells a climb in front of a
+  /// flat wall from a pitch (InitializerConfig::rotation_prior_tolerance_deg).
+  bool has_attitude = false;
+  Eigen::Matrix3d attitude_from_camera = Eigen::Matrix3d::Identity();
   /// Metres per SLAM unit once the estimator knows the scale (0: unknown): the metric keyframe distance.
   double metric_scale = 0.0;
+  /// Fill TrackResult::features (the debug image): only when someone looks.
+  bool collect_features = false;
+};
+
+/// A map point measured in a frame (the debug image).
+struct TrackedFeature {
+  Eigen::Vector2f pixel = Eigen::Vector2f::Zero();  ///< level-0 pixel (distorted image)
+  int level = 0;                                    ///< pyramid level it was found at
+  bool inlier = false;                              ///< kept by the robust pose
 };
 
 /// Wall-time of each stage of one frame (ms).
@@ -144,6 +162,7 @@ struct TrackResult {
   std::string init_message;
   int mapping_queue = 0;
   FrameTimings timings;
+  std::vector<TrackedFeature> features;  ///< with TrackInput::collect_features: the points measured (fine stage)
 };
 
 /// Counters since construction or reset().
@@ -177,6 +196,11 @@ class Tracker {
   std::string saveMap(const std::string& path);
   /// Replaces the map; the tracker is then LOST until it relocalises on the loaded map.
   std::string loadMap(const std::string& path);
+
+  /// Live tuning: takes from @p config the values read per frame (max_points, the search radii, good_share,
+  /// lost_share, min_inliers, lost_frames and the keyframe_* rules; the rest is fixed at construction). Returns
+  /// an error naming the first bad value and changes nothing, or "" when applied.
+  std::string setThresholds(const TrackerConfig& config);
 
   std::shared_ptr<const MapSnapshot> map() const { return mapper_.snapshot(); }
   MappingStats mappingStats() const { return mapper_.stats(); }
@@ -262,9 +286,11 @@ class Tracker {
   int last_keyframe_inliers_ = 0;
   std::uint64_t frame_counter_ = 0;
   std::uint64_t last_snapshot_version_ = 0;
+  double last_unit_ = 1.0;  ///< MapSnapshot::unit of the map the pose above is in
   std::unordered_map<std::int64_t, CachedPatch> patches_;
   std::vector<Found> last_found_;       ///< the last tracked frame's measurements (for its keyframe)
   std::vector<double> last_weights_;
+  bool collect_features_ = false;       ///< this frame's TrackInput::collect_features
   std::unordered_map<int, PointStatistic> statistics_;
   int frames_since_statistics_ = 0;
   std::vector<double> init_disparity_;  ///< automatic mode: median trail length per frame since the first keyframe
