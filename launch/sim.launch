@@ -48,6 +48,13 @@
   <arg name="motion_blur" default="true"/>
 
   <param name="use_sim_time" value="true"/>
+  <!-- Tuned on this simulator for the visual loop (docs/autopilot.md, "The visual closed loop"); the stack's own
+       defaults are tum_ardrone's, tuned on real drones. With tum's x/y damping 0.35 the simulated drone overshoots
+       2 m legs by 0.13-0.31 m at 100 ms of round trip; 0.6 settles within the stay time. The tracker's poses are
+       good to 1-2 cm here (ATE 12-18 mm in flight), so visual positions get sigma 0.02 m, not 0.05. -->
+  <param name="ardrone_autopilot/rp_kd" value="0.6"/>
+  <param name="state_estimator/visual_xy" value="0.02"/>
+  <param name="state_estimator/visual_z" value="0.02"/>
   <node pkg="ardrone_nav" type="ardrone_sim" name="ardrone_sim" output="screen" required="true">
     <param name="at_port" value="$(arg at_port)"/>
     <param name="navdata_port" value="$(arg navdata_port)"/>

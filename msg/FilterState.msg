@@ -28,6 +28,8 @@ bool slam_oriented              # the yaw offset is known
 bool slam_placed                # scale and translation are known: visual positions are fused
 float64 slam_yaw                # rad
 geometry_msgs/Vector3 slam_translation  # m
+bool slam_anchored              # oriented and placed at the map's first keyframe (its time's filter state)
+geometry_msgs/Vector3 map_origin_position  # m: the filter's body position at that keyframe's time (when anchored)
 
 # The tracker
 uint8 tracker_state             # TrackerState.state as last received (INITIALIZING 0, GOOD 1, DODGY 2, LOST 3)

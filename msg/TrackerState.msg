@@ -15,6 +15,11 @@ uint32 map_points               # in the map
 float32 mean_depth              # SLAM units, median depth of the inliers (the map is scaled so that it starts at 1)
 uint32 searched                 # map points searched for in this frame (inliers / searched gives GOOD / DODGY)
 
+# The map's origin: its first keyframe's image stamp and camera pose in the SLAM frame (zero stamp: no map). The
+# estimator anchors the SLAM frame in map with its own state at that time (docs/estimator.md, "Anchoring").
+time map_origin_stamp
+geometry_msgs/Pose map_origin
+
 # While INITIALIZING: why there is no map yet (init_reason: the core's InitReason name, e.g. "too_little_parallax",
 # "not_started", "none"), and the message that explains it
 string init_reason

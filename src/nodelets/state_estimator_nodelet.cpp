@@ -134,6 +134,16 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
     tracker_sub_ = nh.subscribe<TrackerState>("tracker/state", 5, [this](const TrackerState::ConstPtr& m) {
       Lock lock(mutex_);
       estimator_->setTrackerStatus(toTrackerStatus(m->state), m->header.stamp.toSec());
+      if (!m->map_origin_stamp.isZero()) {
+        Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+        const auto& o = m->map_origin;
+        origin.translation() = Eigen::Vector3d(o.position.x, o.position.y, o.position.z);
+        const Eigen::Quaterniond q(o.orientation.w, o.orientation.x, o.orientation.y, o.orientation.z);
+        if (std::abs(q.norm() - 1.0) < 0.1) {
+          origin.linear() = q.normalized().toRotationMatrix();
+          estimator_->setMapOrigin(m->map_origin_stamp.toSec(), origin);
+        }
+      }
     });
     link_sub_ = nh.subscribe<LinkStatus>("ardrone/link_status", 1, [this](const LinkStatus::ConstPtr& m) {
       Lock lock(mutex_);

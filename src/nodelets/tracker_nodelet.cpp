@@ -371,6 +371,23 @@ class TrackerNodelet : public nodelet::Nodelet {
     auto state = boost::make_shared<TrackerState>();
     toStateMessage(r, counters, dropped_.load(), image->header.stamp, (ros::WallTime::now() - arrival).toSec() * 1e3,
                    *state);
+    const std::shared_ptr<const trk::MapSnapshot> map = tracker.map();
+    if (r.state != trk::TrackingState::Initializing && !map->keyframes.empty() && map->keyframes.front().frame) {
+      // The first keyframe (the fixed one, never culled) is the map's origin.
+      const trk::KeyFrameView& first = map->keyframes.front();
+      state->map_origin_stamp = ros::Time(std::max(0.0, first.frame->time()));
+      const Eigen::Isometry3d origin = first.camera_from_world.inverse();
+      const Eigen::Quaterniond q(origin.linear());
+      state->map_origin.position.x = origin.translation().x();
+      state->map_origin.position.y = origin.translation().y();
+      state->map_origin.position.z = origin.translation().z();
+      state->map_origin.orientation.x = q.x();
+      state->map_origin.orientation.y = q.y();
+      state->map_origin.orientation.z = q.z();
+      state->map_origin.orientation.w = q.w();
+    } else {
+      state->map_origin.orientation.w = 1.0;
+    }
     state_pub_.publish(state);
     if (input.collect_features) {
       cv_bridge::CvImage debug(image->header, sensor_msgs::image_encodings::BGR8, drawDebugImage(grey->image, r));

@@ -87,6 +87,9 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   v.active_timeout = p.number("vision_active_timeout", v.active_timeout, 0.01, 10.0);
   v.resync_after_rejections = p.integer("resync_after_rejections", v.resync_after_rejections, 1, 100000);
   v.initial_scale = p.number("initial_scale", v.initial_scale, 0.0, 1000.0);
+  v.anchor_at_map_origin = p.boolean("anchor_at_map_origin", v.anchor_at_map_origin);
+  v.anchor_history = p.number("anchor_history", v.anchor_history, 1.0, 3600.0);
+  v.climb_scale_min_height = p.number("climb_scale_min_height", v.climb_scale_min_height, 0.0, 100.0);
   v.initial_scale_relative_sigma = p.number("initial_scale_relative_sigma", v.initial_scale_relative_sigma, 0.0, 10.0);
   v.pair_interval = p.number("scale_pair_interval", v.pair_interval, 0.1, 30.0);
   v.pair_max_interval = p.number("scale_pair_max_interval", v.pair_max_interval, 0.1, 60.0);
@@ -349,6 +352,10 @@ void toFilterState(const est::StateEstimator& estimator, const std::string& map_
   out.slam_translation.x = T.translation().x();
   out.slam_translation.y = T.translation().y();
   out.slam_translation.z = T.translation().z();
+  out.slam_anchored = estimator.anchoredAtMapOrigin();
+  out.map_origin_position.x = estimator.mapOriginInWorld().x();
+  out.map_origin_position.y = estimator.mapOriginInWorld().y();
+  out.map_origin_position.z = estimator.mapOriginInWorld().z();
   out.tracker_state = static_cast<std::uint8_t>(estimator.trackerStatus());
   out.vision_active = e.vision_active;
   const est::DelaysInUse d = estimator.delays();

@@ -158,6 +158,8 @@ void StateEstimator::reset() {
   odometry_ = DeadReckoningOutput{};
   have_odometry_ = false;
   odometry_history_.clear();
+  history_.clear();
+  origin_valid_ = anchored_ = false;
   odom_alignment_yaw_ = 0.0;
   odom_alignment_translation_.setZero();
   tracker_was_tracking_ = false;
@@ -308,12 +310,60 @@ void StateEstimator::setTrackerStatus(TrackerStatus status, double stamp) {
     have_accepted_pose_ = false;
     fixpoint_locked_ = false;
     tracker_was_tracking_ = false;
+    anchored_ = false;
+    origin_valid_ = false;  // the new map's origin comes with its first tracked frame
     ++counters_.map_resets;
   }
   if (tracking) tracker_was_tracking_ = true;
   if (!tracking) pair_.open = false;
   tracker_status_ = status;
   if (std::isfinite(stamp)) tracker_status_stamp_ = stamp;
+}
+
+void StateEstimator::setMapOrigin(double stamp, const Eigen::Isometry3d& slam_from_camera) {
+  if (!std::isfinite(stamp) || !slam_from_camera.matrix().allFinite()) return;
+  const double t = stamp - delays_.video;
+  if (origin_valid_ && std::abs(t - origin_time_) < 1e-6) return;
+  origin_valid_ = true;
+  origin_time_ = t;
+  origin_pose_ = slam_from_camera;
+}
+
+bool StateEstimator::filterPoseAt(double t, Eigen::Vector3d& position, double& yaw) const {
+  // The final history, then the buffered events' states: one time-sorted sequence.
+  const auto sample = [&](std::size_t i, double& time, Eigen::Vector3d& p, double& y) {
+    if (i < history_.size()) {
+      time = history_[i].time;
+      p = history_[i].position;
+      y = history_[i].yaw;
+    } else {
+      const FilterCore& c = events_[i - history_.size()].after;
+      time = c.time;
+      p = c.x.head<3>();
+      y = c.x[kYaw];
+    }
+  };
+  const std::size_t n = history_.size() + events_.size();
+  if (n < 2 || !std::isfinite(t)) return false;
+  double t0 = 0.0, t1 = 0.0, y0 = 0.0, y1 = 0.0;
+  Eigen::Vector3d p0, p1;
+  sample(0, t0, p0, y0);
+  sample(n - 1, t1, p1, y1);
+  if (t < t0 || t > t1) return false;
+  std::size_t lo = 0, hi = n - 1;  // binary search: sample(lo).time <= t < sample(hi).time
+  while (hi - lo > 1) {
+    const std::size_t mid = (lo + hi) / 2;
+    double tm, ym;
+    Eigen::Vector3d pm;
+    sample(mid, tm, pm, ym);
+    (tm <= t ? lo : hi) = mid;
+  }
+  sample(lo, t0, p0, y0);
+  sample(hi, t1, p1, y1);
+  const double f = t1 > t0 ? std::clamp((t - t0) / (t1 - t0), 0.0, 1.0) : 0.0;
+  position = p0 + f * (p1 - p0);
+  yaw = wrapAngle(y0 + f * wrapAngle(y1 - y0));
+  return true;
 }
 
 bool StateEstimator::lockScaleFixpoint() {
@@ -369,6 +419,11 @@ void StateEstimator::trim() {
   while (!events_.empty() && events_.front().time < oldest) {
     base_ = events_.front().after;
     events_.pop_front();
+    // States that leave the buffer are final: the map origin is looked up among them (every 20 ms).
+    if (history_.empty() || base_.time - history_.back().time >= 0.02) {
+      history_.push_back({base_.time, base_.x.head<3>(), base_.x[kYaw]});
+      while (history_.front().time < base_.time - options_.visual.anchor_history) history_.pop_front();
+    }
   }
   // Keep the command that acts at the base time and everything after it.
   while (commands_.size() >= 2 && commands_[1].time <= base_.time) commands_.pop_front();
@@ -610,12 +665,36 @@ StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, cons
 
   if (!transform_.oriented()) {
     if (!fresh) return outcome(VisualOutcome::Unused);
-    transform_.orient(core.x[kYaw], slam_rpy[2]);
+    Eigen::Vector3d origin_world;
+    double origin_yaw = 0.0;
+    if (vo.anchor_at_map_origin && origin_valid_ && filterPoseAt(origin_time_, origin_world, origin_yaw)) {
+      // The yaw the filter had when the map's first keyframe was taken (see anchor_at_map_origin).
+      const Eigen::Vector3d origin_rpy = rollPitchYaw(bodyRotationInSlam(origin_pose_, options_.body_from_camera));
+      transform_.orient(origin_yaw, origin_rpy[2]);
+    } else {
+      transform_.orient(core.x[kYaw], slam_rpy[2]);
+    }
   }
   const Eigen::Vector3d& camera = slam_from_camera.translation();
   if (!transform_.placed() && fresh) {
-    const double known = scale_.estimate().valid ? scale_.estimate().scale : vo.initial_scale;
-    if (known > 0.0) {
+    double known = scale_.estimate().valid ? scale_.estimate().scale : vo.initial_scale;
+    if (known <= 0.0) {
+      // The climb since the map's origin is a scale pair of its own (vertical only: the sonar against the map),
+      // and the first one: it places the map at once.
+      known = scaleFromTheClimb(slam_from_camera, core);
+      if (known > 0.0) {
+        ScalePair climb;
+        climb.visual = Eigen::Vector3d(0.0, 0.0, slam_from_camera.translation().z() - origin_pose_.translation().z());
+        climb.metric = Eigen::Vector3d(0.0, 0.0, known * climb.visual.z());
+        climb.start_time = origin_time_;
+        climb.end_time = core.time;
+        if (scale_.add(climb) == ScalePairResult::Added) {
+          ++counters_.scale_pairs_added;
+          if (scale_.estimate().valid) known = scale_.estimate().scale;
+        }
+      }
+    }
+    if (known > 0.0 && !placeAtMapOrigin(known)) {
       transform_.placeBody(known, slam_from_camera, options_.body_from_camera, core.x.head<3>());
       scale_anchor_ = camera;
     }
@@ -749,12 +828,48 @@ void StateEstimator::completePendingPair(double now) {
     return;
   }
   if (!transform_.placed()) {
-    transform_.placeBody(e.scale, pending_pair_.slam_from_camera, options_.body_from_camera, pending_pair_.world_body);
-    scale_anchor_ = pending_pair_.slam_from_camera.translation();
+    if (!placeAtMapOrigin(e.scale)) {
+      transform_.placeBody(e.scale, pending_pair_.slam_from_camera, options_.body_from_camera,
+                           pending_pair_.world_body);
+      scale_anchor_ = pending_pair_.slam_from_camera.translation();
+    }
   } else {
-    scale_anchor_ = fixpoint_locked_ ? fixpoint_ : pending_pair_.slam_from_camera.translation();
+    scale_anchor_ = fixpoint_locked_ ? fixpoint_
+                    : anchored_      ? origin_pose_.translation()
+                                     : pending_pair_.slam_from_camera.translation();
     transform_.rescale(e.scale, scale_anchor_);
   }
+}
+
+bool StateEstimator::placeAtMapOrigin(double scale) {
+  Eigen::Vector3d world;
+  double yaw = 0.0;
+  if (!options_.visual.anchor_at_map_origin || !origin_valid_ || !filterPoseAt(origin_time_, world, yaw)) return false;
+  transform_.placeBody(scale, origin_pose_, options_.body_from_camera, world);
+  scale_anchor_ = origin_pose_.translation();
+  anchored_ = true;
+  origin_world_ = world;
+  return true;
+}
+
+double StateEstimator::scaleFromTheClimb(const Eigen::Isometry3d& slam_from_camera, const FilterCore& core) const {
+  const VisualOptions& vo = options_.visual;
+  Eigen::Vector3d origin_world;
+  double origin_yaw = 0.0;
+  if (!(vo.climb_scale_min_height > 0.0) || !vo.anchor_at_map_origin || !origin_valid_ ||
+      !filterPoseAt(origin_time_, origin_world, origin_yaw)) {
+    return 0.0;
+  }
+  // The cameras' heights: the filter's body height plus the mount's lever turned by the attitude (the origin's
+  // attitude taken level: on the ground or in a hover).
+  const Eigen::Vector3d lever = options_.body_from_camera.translation();
+  const double z1 = core.x[kZ] + (rotationFromRollPitchYaw(core.x[kRoll], core.x[kPitch], core.x[kYaw]) * lever).z();
+  const double z0 = origin_world.z() + lever.z();
+  const double dz_world = z1 - z0;
+  const double dz_slam = slam_from_camera.translation().z() - origin_pose_.translation().z();
+  if (std::fabs(dz_world) < vo.climb_scale_min_height || dz_slam * dz_world <= 0.0) return 0.0;
+  const double scale = dz_world / dz_slam;
+  return std::isfinite(scale) && scale > 1e-3 && scale < 1e3 ? scale : 0.0;
 }
 
 bool StateEstimator::metricDisplacement(double t0, double t1, double world_from_nav_yaw, Eigen::Vector3d& d,

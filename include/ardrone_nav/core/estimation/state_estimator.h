@@ -128,6 +128,16 @@ struct VisualOptions {
   int resync_after_rejections = 30;
   /// m per SLAM unit before any scale pair; 0: unknown, visual positions are not fused until the first pair.
   double initial_scale = 0.0;
+  /// Anchor the SLAM frame at the map's first keyframe (setMapOrigin): its yaw and place come from the filter's
+  /// state at that keyframe's capture time (kept in a history of `anchor_history` s), where only the navdata drift
+  /// before it is in the estimate, instead of the state when the first pose or scale arrives seconds later; and
+  /// scale changes keep that origin fixed in the world (unless lockScaleFP chose another point).
+  bool anchor_at_map_origin = true;
+  double anchor_history = 300.0;
+  /// m: with the map's origin known, a first scale from the climb since it (the first keyframe on the ground or
+  /// low, the map made higher up): the sonar's height change over the map's, once it exceeds this. It places the
+  /// map at once, seconds before the first scale pair; pairs refine it (0: off).
+  double climb_scale_min_height = 0.3;
   /// sigma of initial_scale relative to it, until pairs give the scale's own accuracy.
   double initial_scale_relative_sigma = 0.1;
   double pair_interval = 2.0;       ///< s, a scale pair spans this ([tum] 2 s)
@@ -253,6 +263,17 @@ class StateEstimator {
   InputResult addVisualPose(const VisualPose& p);
   /// The tracker's state at `stamp`; a switch to Initializing after tracking means a new map.
   void setTrackerStatus(TrackerStatus status, double stamp);
+  /**
+   * @brief The current map's first keyframe: its image stamp and camera pose in the SLAM frame (the map's
+   * origin). With VisualOptions::anchor_at_map_origin the SLAM frame is oriented and placed with the filter's
+   * state at that time. A new origin (a new map) replaces the old one.
+   */
+  void setMapOrigin(double stamp, const Eigen::Isometry3d& slam_from_camera);
+  /// The filter's position and yaw at time `t` (measurement time), from its history and buffer; false outside.
+  bool filterPoseAt(double t, Eigen::Vector3d& position, double& yaw) const;
+  /// Whether the transform was anchored at the map origin, and the filter's position there (map frame).
+  bool anchoredAtMapOrigin() const { return anchored_; }
+  const Eigen::Vector3d& mapOriginInWorld() const { return origin_world_; }
   /// The driver's measured link round trip (s); a negative value: none (the fixed delays alone).
   void setRoundTrip(double round_trip);
 
@@ -402,6 +423,22 @@ class StateEstimator {
   Eigen::Vector3d scale_anchor_ = Eigen::Vector3d::Zero();
   bool fixpoint_locked_ = false;
   Eigen::Vector3d fixpoint_ = Eigen::Vector3d::Zero();
+  // The map origin (setMapOrigin) and the filter's history it is looked up in (decimated, final states only).
+  struct HistorySample {
+    double time;
+    Eigen::Vector3d position;
+    double yaw;
+  };
+  std::deque<HistorySample> history_;
+  /// Places the transform with `scale` so that the map origin's body is where the filter was then; false when
+  /// there is no origin or no state at its time (the caller places it as before).
+  bool placeAtMapOrigin(double scale);
+  /// The scale from the climb since the map origin (climb_scale_min_height), or 0.
+  double scaleFromTheClimb(const Eigen::Isometry3d& slam_from_camera, const FilterCore& core) const;
+  bool origin_valid_ = false, anchored_ = false;
+  double origin_time_ = 0.0;  // measurement time (stamp - video delay)
+  Eigen::Isometry3d origin_pose_ = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d origin_world_ = Eigen::Vector3d::Zero();
 
   DeadReckoningState dr_state_;
   DeadReckoningOutput odometry_;

@@ -1,0 +1,277 @@
+// The visual closed loop (visual_mission_sim.test): simulator -> Driver (video included) -> Tracker -> StateEstimator
+// -> Autopilot -> Driver -> simulator, all of launch/sim.launch with the realistic front camera (rolling shutter,
+// motion blur) and a 100 ms round trip. The test node flies flightplans/visual_square.plan (autoInit, a 2 m square
+// 1 m up, back above the start, land) and checks against the simulator's ground truth:
+//   * every waypoint: the mean true position over its stay time within 0.10 m of its target;
+//   * the landing: where the drone touched down within 0.15 m of the plan's origin (the takeoff point);
+//   * the scale: the estimator's final scale within 3 % of the true one (the tracker's camera positions fitted to
+//     the true camera positions of sim/camera_frames by Sim(3));
+//   * no resynchronisation of the SLAM transform (visual_resyncs 0), no autopilot error, cmd_vel within [-1, 1].
+// The figures are printed beside the seed paper's (hold 4.9 cm, landing <= 15 cm, scale +-1.7 %).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/package.h>
+#include <ros/ros.h>
+#include <std_srvs/Trigger.h>
+
+#include "ardrone_nav/AutopilotStatus.h"
+#include "ardrone_nav/FilterState.h"
+#include "ardrone_nav/LinkStatus.h"
+#include "ardrone_nav/LoadPlan.h"
+#include "ardrone_nav/SimFrame.h"
+#include "ardrone_nav/TrackerState.h"
+#include "sim_wait.h"
+
+using namespace ardrone_nav;
+using ardrone_nav_test::sleepSim;
+using ardrone_nav_test::waitFor;
+
+namespace {
+
+constexpr double kWaypointTolerance = 0.10;  // m, mean true position over the stay time
+constexpr double kLandingTolerance = 0.15;   // m
+constexpr double kScaleTolerance = 0.03;     // relative
+constexpr double kStayTime = 2.0;            // s, the plan's setStayTime
+
+struct Sample {
+  double t, x, y, z, yaw;
+};
+
+double yawOf(const geometry_msgs::Quaternion& q) {
+  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+}
+
+struct Event {
+  double t;
+  std::string text;
+};
+
+class Topics {
+ public:
+  explicit Topics(ros::NodeHandle& nh) {
+    subs_.push_back(nh.subscribe<nav_msgs::Odometry>("sim/ground_truth", 4000, [this](const auto& m) {
+      const auto& p = m->pose.pose.position;
+      std::lock_guard<std::mutex> l(mutex_);
+      truth_.push_back({m->header.stamp.toSec(), p.x, p.y, p.z, yawOf(m->pose.pose.orientation)});
+    }));
+    subs_.push_back(nh.subscribe<SimFrame>("sim/camera_frames", 200, [this](const auto& m) {
+      if (m->channel != 0) return;
+      const auto& p = m->camera_pose.position;
+      std::lock_guard<std::mutex> l(mutex_);
+      cameras_.push_back({m->header.stamp.toSec(), p.x, p.y, p.z, 0.0});
+    }));
+    subs_.push_back(nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>("tracker/pose", 200, [this](const auto& m) {
+      const auto& p = m->pose.pose.position;
+      std::lock_guard<std::mutex> l(mutex_);
+      visual_.push_back({m->header.stamp.toSec(), p.x, p.y, p.z, 0.0});
+    }));
+    subs_.push_back(nh.subscribe<TrackerState>("tracker/state", 200, [this](const auto& m) {
+      std::lock_guard<std::mutex> l(mutex_);
+      if (m->state == TrackerState::INITIALIZING && map_made_ >= 0.0) map_made_ = -1.0;  // a new map
+      if (m->state != TrackerState::INITIALIZING && map_made_ < 0.0) map_made_ = m->header.stamp.toSec();
+      tracker_ = m;
+    }));
+    subs_.push_back(nh.subscribe<FilterState>("estimator/state", 5, [this](const auto& m) {
+      std::lock_guard<std::mutex> l(mutex_);
+      filter_ = m;
+    }));
+    subs_.push_back(nh.subscribe<AutopilotStatus>("autopilot/status", 100, [this](const auto& m) {
+      std::lock_guard<std::mutex> l(mutex_);
+      const std::vector<std::string>& now = m->events;
+      std::size_t overlap = 0;
+      for (std::size_t k = std::min(now.size(), last_events_.size()); k > 0; --k) {
+        if (std::equal(last_events_.end() - k, last_events_.end(), now.begin())) {
+          overlap = k;
+          break;
+        }
+      }
+      for (std::size_t i = overlap; i < now.size(); ++i) events_.push_back({m->header.stamp.toSec(), now[i]});
+      last_events_ = now;
+      status_ = m;
+    }));
+    subs_.push_back(nh.subscribe<LinkStatus>("ardrone/link_status", 1, [this](const auto& m) {
+      std::lock_guard<std::mutex> l(mutex_);
+      link_ = m;
+    }));
+    subs_.push_back(nh.subscribe<geometry_msgs::Twist>("cmd_vel", 1000, [this](const auto& m) {
+      const double c[] = {m->linear.x, m->linear.y, m->linear.z, m->angular.x, m->angular.y, m->angular.z};
+      std::lock_guard<std::mutex> l(mutex_);
+      for (double v : c) cmd_max_ = std::max(cmd_max_, std::isfinite(v) ? std::fabs(v) : 1e9);
+    }));
+  }
+
+  template <typename F>
+  auto with(F f) {
+    std::lock_guard<std::mutex> l(mutex_);
+    return f(*this);
+  }
+
+  std::mutex mutex_;
+  std::vector<ros::Subscriber> subs_;
+  std::deque<Sample> truth_, cameras_, visual_;
+  double map_made_ = -1.0;
+  TrackerState::ConstPtr tracker_;
+  FilterState::ConstPtr filter_;
+  std::vector<std::string> last_events_;
+  std::vector<Event> events_;
+  AutopilotStatus::ConstPtr status_;
+  LinkStatus::ConstPtr link_;
+  double cmd_max_ = 0.0;
+};
+
+Topics* g_topics = nullptr;
+
+// The Sim(3) fit of points a onto b (Umeyama): its scale.
+double sim3Scale(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  Eigen::Matrix3Xd A(3, a.size()), B(3, b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    A.col(static_cast<Eigen::Index>(i)) = a[i];
+    B.col(static_cast<Eigen::Index>(i)) = b[i];
+  }
+  const Eigen::Matrix4d T = Eigen::umeyama(A, B, true);
+  return std::cbrt(T.topLeftCorner<3, 3>().determinant());
+}
+
+}  // namespace
+
+TEST(VisualMissionSim, TheDefaultVisualMissionAgainstGroundTruth) {
+  ASSERT_TRUE(waitFor([] {
+    return g_topics->with([](Topics& t) {
+      return t.link_ && t.link_->configured && !t.truth_.empty() && t.status_ && t.status_->flight_state == "landed";
+    });
+  }, 30.0)) << "no configured driver, no ground truth or no autopilot/status";
+  ASSERT_TRUE(ros::service::waitForService("tracker/start_init", ros::Duration(30.0))) << "no tracker";
+  const Sample origin = g_topics->with([](Topics& t) { return t.truth_.back(); });
+  const auto toPlan = [&](const Sample& w) {  // the truth in the plan's map frame: origin at the takeoff point
+    const double c = std::cos(-origin.yaw), s = std::sin(-origin.yaw), dx = w.x - origin.x, dy = w.y - origin.y;
+    return Eigen::Vector3d(c * dx - s * dy, s * dx + c * dy, w.z);
+  };
+
+  LoadPlan load;
+  load.request.path = ros::package::getPath("ardrone_nav") + "/flightplans/visual_square.plan";
+  // The autopilot learns that the tracker's services exist on its own thread: a moment after they appear.
+  ASSERT_TRUE(waitFor([&] { return ros::service::call("autopilot/load_plan", load) && load.response.success; }, 10.0))
+      << load.response.message;
+  const double t0 = ros::Time::now().toSec();
+  std_srvs::Trigger start;
+  ASSERT_TRUE(ros::service::call("autopilot/start", start) && start.response.success) << start.response.message;
+
+  ASSERT_TRUE(waitFor([&] {
+    const auto s = g_topics->with([](Topics& t) { return t.status_; });
+    return s && s->header.stamp.toSec() > t0 + 15.0 && s->current_command.empty() && s->queue_length == 0 &&
+           s->flight_state == "landed";
+  }, 150.0, 240.0)) << "the plan did not end with the drone landed";
+  sleepSim(1.0);
+
+  // The gotos' ends ("reached" events) and their targets in map (the plan frame: map = (y, -x, z)).
+  const double targets[7][3] = {{0, 0, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}, {-1, -1, 1}, {0, 0, 1}, {0, 0, 0.4}};
+  std::vector<double> reached;
+  int errors = 0;
+  for (const Event& e : g_topics->with([](Topics& t) { return t.events_; })) {
+    if (e.t < t0) continue;
+    if (e.text.find("goto") != std::string::npos && e.text.find(": reached (") != std::string::npos) {
+      reached.push_back(e.t);
+    }
+    if (e.text.rfind("error: ", 0) == 0) {
+      ++errors;
+      ADD_FAILURE() << "autopilot error: " << e.text;
+    }
+    if (e.text.find("map initialised") != std::string::npos) std::printf("visual_mission_sim: %s\n", e.text.c_str());
+  }
+  EXPECT_EQ(errors, 0);
+  ASSERT_EQ(reached.size(), 7u) << "not every goto of the plan was reached";
+
+  const auto truth = g_topics->with([](Topics& t) { return t.truth_; });
+  double worst = 0.0, sum_sq = 0.0;
+  for (int i = 0; i < 7; ++i) {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const Sample& s : truth) {
+      if (s.t < reached[i] - kStayTime || s.t > reached[i]) continue;
+      mean += toPlan(s);
+      ++n;
+    }
+    ASSERT_GT(n, 10);
+    mean /= n;
+    const double err = (mean - Eigen::Vector3d(targets[i][0], targets[i][1], targets[i][2])).norm();
+    worst = std::max(worst, err);
+    sum_sq += err * err;
+    std::printf("visual_mission_sim: waypoint %d target (%5.2f, %5.2f, %4.2f): mean true position over the stay "
+                "(%6.3f, %6.3f, %5.3f), error %.3f m\n",
+                i + 1, targets[i][0], targets[i][1], targets[i][2], mean.x(), mean.y(), mean.z(), err);
+    EXPECT_LE(err, kWaypointTolerance) << "waypoint " << i + 1;
+  }
+
+  // The touchdown: the first true position on the ground after the last goto.
+  Eigen::Vector3d touchdown(NAN, NAN, NAN);
+  for (const Sample& s : truth) {
+    if (s.t > reached.back() && s.z < 0.02) {
+      touchdown = toPlan(s);
+      break;
+    }
+  }
+  ASSERT_TRUE(touchdown.allFinite()) << "no touchdown in the ground truth";
+  const double landing = std::hypot(touchdown.x(), touchdown.y());
+  EXPECT_LE(landing, kLandingTolerance);
+
+  // The scale: the tracker's camera positions on the last map against the true camera positions.
+  std::vector<Eigen::Vector3d> slam, world;
+  g_topics->with([&](Topics& t) {
+    for (const Sample& v : t.visual_) {
+      if (t.map_made_ < 0.0 || v.t < t.map_made_) continue;
+      auto it = std::lower_bound(t.cameras_.begin(), t.cameras_.end(), v.t - 0.02,
+                                 [](const Sample& a, double x) { return a.t < x; });
+      const Sample* best = nullptr;
+      for (; it != t.cameras_.end() && it->t <= v.t + 0.02; ++it) {
+        if (!best || std::fabs(it->t - v.t) < std::fabs(best->t - v.t)) best = &*it;
+      }
+      if (!best) continue;
+      slam.emplace_back(v.x, v.y, v.z);
+      world.emplace_back(best->x, best->y, best->z);
+    }
+    return 0;
+  });
+  ASSERT_GT(slam.size(), 100u) << "too few tracker poses matched to true camera poses";
+  const double true_scale = sim3Scale(slam, world);
+  const FilterState::ConstPtr f = g_topics->with([](Topics& t) { return t.filter_; });
+  ASSERT_TRUE(f && f->scale_valid) << "no scale estimated";
+  const double scale_error = (f->scale - true_scale) / true_scale;
+  EXPECT_LE(std::fabs(scale_error), kScaleTolerance);
+  EXPECT_EQ(f->visual_resyncs, 0u) << "the SLAM transform was resynchronised onto the filter";
+  EXPECT_TRUE(f->slam_anchored) << "the SLAM frame was not anchored at the map's first keyframe";
+  const double cmd_max = g_topics->with([](Topics& t) { return t.cmd_max_; });
+  EXPECT_LE(cmd_max, 1.0 + 1e-9);
+
+  std::printf("visual_mission_sim: waypoints: worst %.3f m, RMS %.3f m (seed: held within 4.9 cm); landing %.3f m from "
+              "the takeoff point (seed: <= 15 cm); scale %.4f, true %.4f, error %+.2f %% (seed: +-1.7 %%); %lu visual "
+              "poses fused, %lu resyncs; the map's origin anchored at the filter's (%.3f, %.3f, %.3f)\n",
+              worst, std::sqrt(sum_sq / 7.0), landing, f->scale, true_scale, 100.0 * scale_error,
+              static_cast<unsigned long>(f->visual_fused), static_cast<unsigned long>(f->visual_resyncs),
+              f->map_origin_position.x, f->map_origin_position.y, f->map_origin_position.z);
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "visual_mission_sim_test");
+  ros::NodeHandle nh;
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  Topics topics(nh);
+  g_topics = &topics;
+  const int result = RUN_ALL_TESTS();
+  spinner.stop();
+  return result;
+}
