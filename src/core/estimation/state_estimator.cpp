@@ -343,7 +343,10 @@ bool StateEstimator::filterPoseAt(double t, Eigen::Vector3d& position, double& y
       y = c.x[kYaw];
     }
   };
-  const std::size_t n = history_.size() + events_.size();
+  // Events still being processed (the one being fused now, those after it) have no state yet.
+  std::size_t processed = events_.size();
+  while (processed > 0 && !(events_[processed - 1].after.time >= events_[processed - 1].time)) --processed;
+  const std::size_t n = history_.size() + processed;
   if (n < 2 || !std::isfinite(t)) return false;
   double t0 = 0.0, t1 = 0.0, y0 = 0.0, y1 = 0.0;
   Eigen::Vector3d p0, p1;
@@ -718,6 +721,13 @@ StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, cons
                                                         : vo.initial_scale_relative_sigma * transform_.scale();
     const Eigen::Vector3d lever = transform_.directionToWorld(camera - scale_anchor_) * sigma_lambda;
     R.topLeftCorner<3, 3>() += lever * lever.transpose();
+    if (position_unknown_ && fresh) {
+      // The map was just anchored at its origin: the filter's position holds the navdata drift since, which
+      // nothing observed; it is this far off, and its covariance must say so, or the gate would refuse the map.
+      const Eigen::Vector3d d = nu.head<3>();
+      core.P.block<3, 3>(kX, kX) += d * d.transpose() + 0.05 * 0.05 * Eigen::Matrix3d::Identity();
+      position_unknown_ = false;
+    }
     fused = selectedUpdate<6>(core.x, core.P, sel, nu, R, gate6_, &d2);
   } else {
     const int sel[3] = {kRoll, kPitch, kYaw};
@@ -848,6 +858,7 @@ bool StateEstimator::placeAtMapOrigin(double scale) {
   transform_.placeBody(scale, origin_pose_, options_.body_from_camera, world);
   scale_anchor_ = origin_pose_.translation();
   anchored_ = true;
+  position_unknown_ = true;
   origin_world_ = world;
   return true;
 }

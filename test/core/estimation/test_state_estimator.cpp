@@ -560,3 +560,55 @@ TEST(StateEstimator, ExtremeValidInputStaysFinite) {
   EXPECT_TRUE(far.P.allFinite());
   EXPECT_LE(far.P(kX, kX), o.max_position_variance * (1 + 1e-9));
 }
+
+// The map's origin (its first keyframe) anchors the SLAM frame where the filter was then: the navdata drift of the
+// seconds before the map is made does not enter the placement, and the first scale comes from the climb since it.
+TEST(StateEstimator, TheMapIsAnchoredAtItsFirstKeyframeAndScaledByTheClimb) {
+  SyntheticFlightOptions fo;
+  fo.duration = 9.0;
+  const double origin_time = 0.3, map_time = 6.0;
+  const auto run = [&](bool anchor, double* placed_scale) {
+    EstimatorOptions o = testOptions();
+    o.visual.anchor_at_map_origin = anchor;
+    o.dead_reckoning_history = 10.0;
+    const std::vector<SyntheticInput> stream = syntheticFlight(fo, o.model);
+    StateEstimator est(o);
+    est.setTrackerStatus(TrackerStatus::Initializing, 0.0);
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+    bool have_origin = false;
+    double climb = 0.0, z0 = 0.0;
+    for (const SyntheticInput& in : stream) {
+      SyntheticInput v = in;
+      if (in.kind == SyntheticInput::Kind::Navdata) v.navdata.vx += 0.06;  // a bottom-camera bias: ~0.35 m by 6 s
+      if (in.kind == SyntheticInput::Kind::Visual) {
+        if (!have_origin && in.stamp >= origin_time) {
+          origin.linear() = in.visual.orientation.toRotationMatrix();
+          origin.translation() = in.visual.position;
+          have_origin = true;
+          z0 = in.truth[kZ];
+        }
+        if (in.stamp < map_time) continue;  // the map is being made: no poses yet
+        if (!est.slamToWorld().placed()) climb = in.truth[kZ] - z0;
+        est.setTrackerStatus(TrackerStatus::Good, in.stamp);
+        est.setMapOrigin(origin_time, origin);
+      }
+      feed(est, v);
+      if (placed_scale && *placed_scale == 0.0 && est.slamToWorld().placed()) *placed_scale = est.slamToWorld().scale();
+    }
+    EXPECT_TRUE(est.slamToWorld().placed());
+    EXPECT_EQ(est.anchoredAtMapOrigin(), anchor);
+    if (anchor) {
+      EXPECT_GT(std::fabs(climb), 0.3) << "the flight must climb for the climb's scale";
+    }
+    return (est.estimate().x.head<3>() - stream.back().truth.head<3>()).norm();
+  };
+  double scale_at_placement = 0.0;
+  const double anchored = run(true, &scale_at_placement);
+  const double unanchored = run(false, nullptr);
+  std::printf("anchored at the map's origin: final error %.3f m (placed when the first pair came: %.3f m); the "
+              "first scale, from the climb, %.3f (true %.3f)\n",
+              anchored, unanchored, scale_at_placement, fo.slam_scale);
+  EXPECT_LT(anchored, 0.12);  // measured 0.088 m: the scale from the climb is 1.6 % off, pairs carry the bias
+  EXPECT_LT(anchored, 0.3 * unanchored);
+  EXPECT_NEAR(scale_at_placement, fo.slam_scale, 0.05 * fo.slam_scale);
+}

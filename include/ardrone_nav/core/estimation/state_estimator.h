@@ -436,6 +436,7 @@ class StateEstimator {
   /// The scale from the climb since the map origin (climb_scale_min_height), or 0.
   double scaleFromTheClimb(const Eigen::Isometry3d& slam_from_camera, const FilterCore& core) const;
   bool origin_valid_ = false, anchored_ = false;
+  bool position_unknown_ = false;  // anchored just now: the next position update first widens the position's P
   double origin_time_ = 0.0;  // measurement time (stamp - video delay)
   Eigen::Isometry3d origin_pose_ = Eigen::Isometry3d::Identity();
   Eigen::Vector3d origin_world_ = Eigen::Vector3d::Zero();
