@@ -1,5 +1,6 @@
 // Simulated camera figures: render of the default world (grey and BGR) at a few poses, and render + H.264 encode
-// of one 640x360 frame. Budget (issue 3): render + encode of one 640x360 frame, median <= 8 ms on one core.
+// of one 640x360 frame. Budgets: render + encode of one 640x360 frame, median <= 8 ms on one core (issue 3); the
+// same with rolling shutter and motion blur on, <= 12 ms (issue 11).
 // Run: bench_sim_render --benchmark_repetitions=9 --benchmark_report_aggregates_only=true
 // Needs the default world's textures: $ARDRONE_NAV_TEXTURES, $ARDRONE_NAV_WS/textures or <repo>/.ws/textures
 // (scripts/extract_textures.py fills them).
@@ -91,11 +92,11 @@ void BM_SimRenderBgr(benchmark::State& state) {
 }
 BENCHMARK(BM_SimRenderBgr)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 
-// A moving camera with rolling shutter and motion blur on (1 m/s forward, 60 deg/s yaw).
-void BM_SimRenderGreyRollingShutterBlur(benchmark::State& state) {
+// A moving camera (1 m/s forward, 60 deg/s yaw) with rolling shutter and/or motion blur on.
+void renderMoving(benchmark::State& state, bool rolling_shutter, bool motion_blur) {
   CameraRendererConfig config = CameraRendererConfig::ardroneFront();
-  config.rolling_shutter = true;
-  config.motion_blur = true;
+  config.rolling_shutter = rolling_shutter;
+  config.motion_blur = motion_blur;
   CameraRenderer renderer(defaultWorld(), config);
   DroneTruth truth;
   truth.position = Eigen::Vector3d(0, 0, 1.2);
@@ -108,7 +109,15 @@ void BM_SimRenderGreyRollingShutterBlur(benchmark::State& state) {
     benchmark::DoNotOptimize(image.data);
   }
 }
+
+void BM_SimRenderGreyRollingShutterBlur(benchmark::State& state) { renderMoving(state, true, true); }
 BENCHMARK(BM_SimRenderGreyRollingShutterBlur)->Unit(benchmark::kMillisecond);
+
+void BM_SimRenderGreyRollingShutter(benchmark::State& state) { renderMoving(state, true, false); }
+BENCHMARK(BM_SimRenderGreyRollingShutter)->Unit(benchmark::kMillisecond);
+
+void BM_SimRenderGreyMotionBlur(benchmark::State& state) { renderMoving(state, false, true); }
+BENCHMARK(BM_SimRenderGreyMotionBlur)->Unit(benchmark::kMillisecond);
 
 // The bottom camera: 320x180 rendered, streamed as 640x360.
 void BM_SimRenderBottomGrey(benchmark::State& state) {
@@ -125,10 +134,15 @@ void BM_SimRenderBottomGrey(benchmark::State& state) {
 BENCHMARK(BM_SimRenderBottomGrey)->Unit(benchmark::kMillisecond);
 
 // What the simulator does per video frame: render the front camera and encode it like the drone (the camera
-// moves a little each frame, so the encoder codes real motion, not a still).
-template <bool Bgr>
+// moves a little each frame, so the encoder codes real motion, not a still). Effects: rolling shutter and motion
+// blur on, the camera flying 1 m/s forward and turning 60 deg/s at each frame's pose (as
+// BM_SimRenderGreyRollingShutterBlur).
+template <bool Bgr, bool Effects = false>
 void renderEncode(benchmark::State& state) {
-  CameraRenderer renderer(defaultWorld());
+  CameraRendererConfig config = CameraRendererConfig::ardroneFront();
+  config.rolling_shutter = Effects;
+  config.motion_blur = Effects;
+  CameraRenderer renderer(defaultWorld(), config);
   H264Encoder encoder;
   if (!encoder.ok()) {
     state.SkipWithError(encoder.initError().message.c_str());
@@ -141,8 +155,23 @@ void renderEncode(benchmark::State& state) {
     p.yaw = 10.0 * std::sin(frame * 0.05);
     p.x = 0.3 * std::sin(frame * 0.03);
     const Eigen::Isometry3d pose = cameraPose(renderer, p);
-    if (Bgr) renderer.renderBgr(pose, frame / 30.0, image);
-    else renderer.renderGrey(pose, frame / 30.0, image);
+    if (Effects) {
+      const double deg = M_PI / 180.0;
+      DroneTruth truth;
+      truth.time = frame / 30.0;
+      truth.position = Eigen::Vector3d(p.x, p.y, p.z);
+      truth.orientation = Eigen::AngleAxisd(p.yaw * deg, Eigen::Vector3d::UnitZ()) *
+                          Eigen::AngleAxisd(p.pitch * deg, Eigen::Vector3d::UnitY());
+      truth.velocity = truth.orientation * Eigen::Vector3d(1.0, 0, 0);
+      truth.angular_velocity = Eigen::Vector3d(0, 0, 60.0 * deg);
+      const CameraTrajectory traj = CameraRenderer::trajectoryFromTruth(truth, renderer.bodyFromCamera());
+      if (Bgr) renderer.renderBgr(traj, truth.time, image);
+      else renderer.renderGrey(traj, truth.time, image);
+    } else if (Bgr) {
+      renderer.renderBgr(pose, frame / 30.0, image);
+    } else {
+      renderer.renderGrey(pose, frame / 30.0, image);
+    }
     auto encoded = encoder.encode(image);
     if (!encoded) {
       state.SkipWithError(encoded.error().message.c_str());
@@ -158,6 +187,10 @@ BENCHMARK(BM_SimRenderEncodeFrame)->Unit(benchmark::kMillisecond);
 
 void BM_SimRenderEncodeFrameBgr(benchmark::State& state) { renderEncode<true>(state); }
 BENCHMARK(BM_SimRenderEncodeFrameBgr)->Unit(benchmark::kMillisecond);
+
+// Budget (issue 11): render + encode with rolling shutter and motion blur, median <= 12 ms on one core.
+void BM_SimRenderEncodeRollingShutterBlur(benchmark::State& state) { renderEncode<false, true>(state); }
+BENCHMARK(BM_SimRenderEncodeRollingShutterBlur)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -11,6 +11,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define ARDRONE_NAV_AVX2_DISPATCH 1  // an AVX2 variant of the blur's sampling, chosen at run time
+#endif
 
 namespace ardrone_nav {
 namespace core {
@@ -402,13 +406,18 @@ struct CameraRenderer::Impl {
   std::vector<float> zeros;  // a noise row of zeros (the sharp pass before motion blur)
 
   // Scratch, reused frame to frame.
-  Setup frame_setup, band_setup[2];
+  Setup frame_setup, band_setup[2], reference_setup;
   std::vector<Xform> row_xf;  // rolling shutter: kTile rows x surfaces
   std::vector<std::vector<std::uint16_t>> tile_cands;
   std::vector<std::uint16_t> band_surfaces;
   std::vector<std::uint8_t> band_mark;
   std::vector<float> depth;  // inverse depth per pixel, for motion blur
   std::vector<Motion> row_motion;
+  std::vector<float> blur_dx, blur_dy, blur_n;  // one row's blur paths (px over the exposure) and sample counts
+  std::vector<std::uint32_t> blur_quad;  // grey blur: the sharp image's 2x2 neighbourhoods, one word per pixel
+  // Fast blur: per pixel, the inverse of the ray map's Jacobian (normalised image motion -> pixels), row-major
+  // W x H each; made with the first blurred frame.
+  std::vector<float> pix_xx, pix_xy, pix_yx, pix_yy;
   cv::Mat sharp, native;
 
   void build(const World& world) {
@@ -663,6 +672,11 @@ struct CameraRenderer::Impl {
 
   template <int C>
   void render(const CameraTrajectory& traj, double time, bool moving, cv::Mat& out);
+  // Motion blur of the sharp image into dest, after render's sharp pass (depth and row_motion filled).
+  template <int C>
+  void blurFast(std::size_t noise_offset, cv::Mat& dest);
+  template <int C>
+  void blurReference(std::size_t noise_offset, cv::Mat& dest) const;
 
   template <int C>
   ARDRONE_NAV_HOT void shadeAt(const Xform& f, int texture, float x, float y, float s2, float* value) const;
@@ -965,7 +979,7 @@ void CameraRenderer::Impl::render(const CameraTrajectory& traj, double time, boo
   const bool stream = config.stream_width > 0 && (config.stream_width != W || config.stream_height != H);
   cv::Mat& target = blur ? sharp : (stream ? native : out);
   target.create(H, W, C == 1 ? CV_8UC1 : CV_8UC3);
-  if (blur) depth.assign(static_cast<std::size_t>(W) * H, 0.0f);
+  if (blur) depth.resize(static_cast<std::size_t>(W) * H);  // every tile writes its part (0 where nothing is seen)
   const float w_max = static_cast<float>(1.0 / config.near_clip);
   const std::size_t ns = surfaces.size();
 
@@ -985,20 +999,33 @@ void CameraRenderer::Impl::render(const CameraTrajectory& traj, double time, boo
     const int row0 = ty * kTile, rows = std::min(kTile, H - row0);
     const Setup* setups[2] = {&frame_setup, &frame_setup};
     int nsetups = 1;
+    // Rolling shutter: the band is set up at its first row's pose and at the next band's first row's (the last
+    // row's for the last band), and the next band reuses the latter.
+    const int row_b = std::min(row0 + kTile, H - 1);
     if (rs) {
-      makeSetup(traj(rowTime(time, row0)), band_setup[0]);
-      makeSetup(traj(rowTime(time, row0 + rows - 1)), band_setup[1]);
+      if (ty == 0) makeSetup(traj(rowTime(time, row0)), band_setup[1]);
+      std::swap(band_setup[0], band_setup[1]);
+      makeSetup(traj(rowTime(time, row_b)), band_setup[1]);
       setups[0] = &band_setup[0];
       setups[1] = &band_setup[1];
       nsetups = 2;
     }
     binBand(ty, setups, nsetups);
     // Per-row transforms under rolling shutter (for this band's surfaces), else the frame's. Each row's matrices
-    // are interpolated between the band's first and last rows: over a band's ~2 ms the camera's motion is linear
-    // to well below a hundredth of a pixel, and a 3x3 inverse per surface and row would cost more than the frame.
-    if (rs) {
+    // are interpolated between the two set-ups: over a band's ~1.8 ms the camera's motion is linear to well
+    // below a hundredth of a pixel, and a 3x3 inverse per surface and row would cost more than the frame (the
+    // reference, config.reference_effects, does just that: every row's matrices from its own pose).
+    if (rs && config.reference_effects) {
       for (int r = 0; r < rows; ++r) {
-        const float alpha = rows > 1 ? static_cast<float>(r) / static_cast<float>(rows - 1) : 0.0f;
+        makeSetup(traj(rowTime(time, row0 + r)), reference_setup);
+        for (const std::uint16_t s : band_surfaces) {
+          row_xf[static_cast<std::size_t>(r) * ns + s] = reference_setup.xf[s];
+        }
+      }
+    } else if (rs) {
+      const float span = static_cast<float>(std::max(1, row_b - row0));
+      for (int r = 0; r < rows; ++r) {
+        const float alpha = static_cast<float>(r) / span;
         for (const std::uint16_t s : band_surfaces) {
           const Xform& a = band_setup[0].xf[s];
           const Xform& b = band_setup[1].xf[s];
@@ -1025,6 +1052,7 @@ void CameraRenderer::Impl::render(const CameraTrajectory& traj, double time, boo
           std::uint8_t* dst = target.ptr<std::uint8_t>(row0 + r) + col0 * C;
           const float* nz = noiseRow(row0 + r) + col0 * C;
           for (int i = 0; i < cols * C; ++i) dst[i] = toByte(config.background + nz[i]);
+          if (blur) std::fill_n(depth.data() + static_cast<std::size_t>(row0 + r) * W + col0, cols, 0.0f);
         }
         continue;
       }
@@ -1205,61 +1233,386 @@ void CameraRenderer::Impl::render(const CameraTrajectory& traj, double time, boo
       const Motion mo = motionAt(traj, rowTime(time, r));
       for (int k = r; k < std::min(H, r + 8); ++k) row_motion[static_cast<std::size_t>(k)] = mo;
     }
-    const float half = static_cast<float>(0.5 * config.exposure_time);
-    const std::size_t noff = noise_offset;
-    for (int row = 0; row < H; ++row) {
-      const Motion& mo = row_motion[static_cast<std::size_t>(row)];
-      std::uint8_t* dst = dest.ptr<std::uint8_t>(row);
-      const float* nz = config.noise_sigma > 0.0
-                            ? noise.data() + ((noff + static_cast<std::size_t>(row) * W * C) & (kNoiseSize - 1))
-                            : zeros.data();
-      const float vx = mo.v.x(), vy = mo.v.y(), vz = mo.v.z();
-      const float wx = mo.w.x(), wy = mo.w.y(), wz = mo.w.z();
-      for (int col = 0; col < W; ++col) {
-        const std::size_t m = static_cast<std::size_t>(row + 1) * rays.stride + (col + 1);
-        const float w = depth[static_cast<std::size_t>(row) * W + col];
-        // Image motion of the scene point seen here: the point moves by Xdot = -v - omega x X relative to the
-        // camera; its normalised image point by (Xdot_xy - x Xdot_z) / Z; the pixel by the local inverse of the
-        // ray map's Jacobian (central differences: the distortion's Jacobian at this pixel).
-        const float x = rays.x[m], y = rays.y[m];
-        const float z = w > 1e-4f ? 1.0f / w : 1e4f;
-        const float X = x * z, Y = y * z;
-        const float xd = -vx - (wy * z - wz * Y), yd = -vy - (wz * X - wx * z), zd = -vz - (wx * Y - wy * X);
-        const float ux = (xd - x * zd) / z * (2.0f * half), uy = (yd - y * zd) / z * (2.0f * half);
-        const std::size_t up = m - rays.stride, down = m + rays.stride;
-        const float a = 0.5f * (rays.x[m + 1] - rays.x[m - 1]), b = 0.5f * (rays.x[down] - rays.x[up]);
-        const float c = 0.5f * (rays.y[m + 1] - rays.y[m - 1]), d = 0.5f * (rays.y[down] - rays.y[up]);
-        const float det = a * d - b * c;
-        float acc[3] = {0, 0, 0};
-        const float dx = (d * ux - b * uy) / det, dy = (a * uy - c * ux) / det;
-        const float len = std::sqrt(dx * dx + dy * dy);
-        // The midpoints of n equal parts of the path (the midpoint rule for the exposure's box average), at most
-        // 1.5 px apart (bilinear sampling smooths between them) and at most 32.
-        const int n = len < 0.25f ? 1 : std::min(static_cast<int>(len * (1.0f / 1.5f)) + 1, 32);
-        const float step = 1.0f / static_cast<float>(n);
-        const std::uint8_t* img = sharp.data;
-        const std::size_t sstep = sharp.step;
-        for (int k = 0; k < n; ++k) {
-          const float f = (static_cast<float>(k) + 0.5f) * step - 0.5f;
-          // Clamped into [0, W - 1.001] so that the right and lower neighbours exist (edge pixels repeat).
-          const float sx = std::clamp(col + f * dx, 0.0f, W - 1.001f), sy = std::clamp(row + f * dy, 0.0f, H - 1.001f);
-          const int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
-          const float fx = sx - static_cast<float>(x0), fy = sy - static_cast<float>(y0);
-          const std::uint8_t* p0 = img + static_cast<std::size_t>(y0) * sstep + static_cast<std::size_t>(x0) * C;
-          const std::uint8_t* p1 = p0 + sstep;
-          for (int ch = 0; ch < C; ++ch) {
-            const float top = p0[ch] + fx * (p0[ch + C] - p0[ch]);
-            const float bot = p1[ch] + fx * (p1[ch + C] - p1[ch]);
-            acc[ch] += top + fy * (bot - top);
-          }
-        }
-        for (int ch = 0; ch < C; ++ch) dst[col * C + ch] = toByte(acc[ch] / n + nz[col * C + ch]);
-      }
-    }
+    if (config.reference_effects) blurReference<C>(noise_offset, dest);
+    else blurFast<C>(noise_offset, dest);
   }
   if (stream) {
     // The drone streams its bottom camera's small image upscaled to the video size.
     cv::resize(native, out, cv::Size(config.stream_width, config.stream_height), 0, 0, cv::INTER_LINEAR);
+  }
+}
+
+namespace {
+
+// The image path of the scene point seen at a pixel over the exposure, in pixels, and the number of samples
+// along it. The scene point moves by Xdot = -v - omega x X relative to the camera; its normalised image point by
+// (Xdot_xy - x Xdot_z) / Z; the pixel by the local inverse of the ray map's Jacobian (central differences: the
+// distortion's Jacobian at this pixel). Samples: the midpoints of n equal parts of the path (the midpoint rule
+// for the exposure's box average), at most 1.5 px apart (bilinear sampling smooths between them) and at most 32.
+// This form is the reference's (blurReference); blurFast computes the same path rearranged (blurPathFast).
+struct BlurPath {
+  float dx, dy;
+  int n;
+};
+
+ARDRONE_NAV_HOT BlurPath blurPath(const float* rx, const float* ry, std::size_t m, std::size_t stride, float w,
+                                  const Motion& mo, float exposure) {
+  const float vx = mo.v.x(), vy = mo.v.y(), vz = mo.v.z();
+  const float wx = mo.w.x(), wy = mo.w.y(), wz = mo.w.z();
+  const float x = rx[m], y = ry[m];
+  const float z = w > 1e-4f ? 1.0f / w : 1e4f;
+  const float X = x * z, Y = y * z;
+  const float xd = -vx - (wy * z - wz * Y), yd = -vy - (wz * X - wx * z), zd = -vz - (wx * Y - wy * X);
+  const float ux = (xd - x * zd) / z * exposure, uy = (yd - y * zd) / z * exposure;
+  const float a = 0.5f * (rx[m + 1] - rx[m - 1]), b = 0.5f * (rx[m + stride] - rx[m - stride]);
+  const float c = 0.5f * (ry[m + 1] - ry[m - 1]), d = 0.5f * (ry[m + stride] - ry[m - stride]);
+  const float det = a * d - b * c;
+  BlurPath p;
+  p.dx = (d * ux - b * uy) / det;
+  p.dy = (a * uy - c * ux) / det;
+  const float len = std::sqrt(p.dx * p.dx + p.dy * p.dy);
+  p.n = len < 0.25f ? 1 : static_cast<int>(std::min(std::trunc(std::min(len * (1.0f / 1.5f), 64.0f)) + 1.0f, 32.0f));
+  return p;
+}
+
+// blurPath as blurFast's SSE2 lanes compute it (their scalar twin, for the row's last W % 4 pixels and targets
+// without SSE2): the image motion is w (x vz - vx, y vz - vy) plus the rotation's part, which does not depend on
+// depth, and the pixel's inverse Jacobian (pix) is kept, so there is no division.
+ARDRONE_NAV_HOT BlurPath blurPathFast(float x, float y, float w, const float* pix, const Motion& mo, float exposure) {
+  const float vx = mo.v.x(), vy = mo.v.y(), vz = mo.v.z();
+  const float wx = mo.w.x(), wy = mo.w.y(), wz = mo.w.z();
+  const float we = std::max(w, 1e-4f) * exposure, xy = x * y;
+  const float rot_x = wx * xy - wy * (1.0f + x * x) + wz * y;
+  const float rot_y = wx * (1.0f + y * y) - wy * xy - wz * x;
+  const float ux = we * (x * vz - vx) + rot_x * exposure, uy = we * (y * vz - vy) + rot_y * exposure;
+  BlurPath p;
+  p.dx = pix[0] * ux + pix[1] * uy;
+  p.dy = pix[2] * ux + pix[3] * uy;
+  const float len = std::sqrt(p.dx * p.dx + p.dy * p.dy);
+  p.n = len < 0.25f ? 1 : static_cast<int>(std::min(std::trunc(std::min(len * (1.0f / 1.5f), 64.0f)) + 1.0f, 32.0f));
+  return p;
+}
+
+// One pixel of the fast blur, scalar (BGR, the row's last W % 4 pixels, targets without SSE2): the samples at
+// the path's midpoints, bilinear in fixed point (weights in 1/256, sums in 1/32768 grey level), as blurFast's
+// SSE2 lanes do.
+template <int C>
+ARDRONE_NAV_HOT void blurPixelFixed(const std::uint8_t* img, std::size_t sstep, int W, int H, int col, int row,
+                                    float dx, float dy, int n, const float* nz, std::uint8_t* dst) {
+  std::uint32_t acc[C] = {};
+  const float step = 1.0f / static_cast<float>(n);
+  const float xmax = static_cast<float>(W) - 1.001f, ymax = static_cast<float>(H) - 1.001f;
+  for (int k = 0; k < n; ++k) {
+    const float f = (static_cast<float>(k) + 0.5f) * step - 0.5f;
+    const float sx = std::clamp(static_cast<float>(col) + f * dx, 0.0f, xmax);
+    const float sy = std::clamp(static_cast<float>(row) + f * dy, 0.0f, ymax);
+    const int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
+    const auto fx = static_cast<std::uint32_t>((sx - static_cast<float>(x0)) * 256.0f + 0.5f);
+    const auto fy = static_cast<std::uint32_t>((sy - static_cast<float>(y0)) * 256.0f + 0.5f);
+    const std::uint8_t* p0 = img + static_cast<std::size_t>(y0) * sstep + static_cast<std::size_t>(x0) * C;
+    const std::uint8_t* p1 = p0 + sstep;
+    for (int ch = 0; ch < C; ++ch) {
+      const std::uint32_t top = (p0[ch] * (256u - fx) + p0[ch + C] * fx) >> 1;
+      const std::uint32_t bot = (p1[ch] * (256u - fx) + p1[ch + C] * fx) >> 1;
+      acc[ch] += top * (256u - fy) + bot * fy;
+    }
+  }
+  for (int ch = 0; ch < C; ++ch) {
+    dst[ch] = toByte(static_cast<float>(acc[ch]) * (1.0f / 32768.0f) / static_cast<float>(n) + nz[ch]);
+  }
+}
+
+// The 2x2 neighbourhood of every pixel of a grey image in one word: bytes (x, y), (x+1, y), (x, y+1),
+// (x+1, y+1), the last column and row repeated; so a bilinear sample is one load (and one gather lane).
+void buildQuads(const cv::Mat& grey, std::vector<std::uint32_t>& quad) {
+  const int W = grey.cols, H = grey.rows;
+  quad.resize(static_cast<std::size_t>(W) * H);
+  for (int y = 0; y < H; ++y) {
+    const std::uint8_t* r0 = grey.ptr<std::uint8_t>(y);
+    const std::uint8_t* r1 = grey.ptr<std::uint8_t>(std::min(y + 1, H - 1));
+    std::uint32_t* q = quad.data() + static_cast<std::size_t>(y) * W;
+    int x = 0;
+#if defined(__SSE2__)
+    for (; x + 17 <= W; x += 16) {
+      const __m128i a0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r0 + x));
+      const __m128i a1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r0 + x + 1));
+      const __m128i b0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r1 + x));
+      const __m128i b1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r1 + x + 1));
+      const __m128i top_lo = _mm_unpacklo_epi8(a0, a1), top_hi = _mm_unpackhi_epi8(a0, a1);
+      const __m128i bot_lo = _mm_unpacklo_epi8(b0, b1), bot_hi = _mm_unpackhi_epi8(b0, b1);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(q + x), _mm_unpacklo_epi16(top_lo, bot_lo));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(q + x + 4), _mm_unpackhi_epi16(top_lo, bot_lo));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(q + x + 8), _mm_unpacklo_epi16(top_hi, bot_hi));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(q + x + 12), _mm_unpackhi_epi16(top_hi, bot_hi));
+    }
+#endif
+    for (; x < W; ++x) {
+      const int x1 = std::min(x + 1, W - 1);
+      q[x] = static_cast<std::uint32_t>(r0[x]) | (static_cast<std::uint32_t>(r0[x1]) << 8) |
+             (static_cast<std::uint32_t>(r1[x]) << 16) | (static_cast<std::uint32_t>(r1[x1]) << 24);
+    }
+  }
+}
+
+#if defined(ARDRONE_NAV_AVX2_DISPATCH)
+// blurFast's grey sampling eight pixels at a time, with AVX2 gathers from the quad image: the same arithmetic as
+// its SSE2 lanes (no FMA, so the same rounding). Returns the first column it did not do.
+__attribute__((target("avx2"))) int blurRowGreyAvx2(const std::uint32_t* quad, int W, int H, int row,
+                                                    const float* bdx, const float* bdy, const float* bn,
+                                                    const float* nz, std::uint8_t* dst) {
+  const __m256 xmax = _mm256_set1_ps(static_cast<float>(W) - 1.001f);
+  const __m256 ymax = _mm256_set1_ps(static_cast<float>(H) - 1.001f);
+  const __m256 zero = _mm256_setzero_ps(), half = _mm256_set1_ps(0.5f), k256 = _mm256_set1_ps(256.0f);
+  const __m256 vw = _mm256_set1_ps(static_cast<float>(W)), vrow = _mm256_set1_ps(static_cast<float>(row));
+  const __m256i mask8 = _mm256_set1_epi32(0x00FF00FF), w256 = _mm256_set1_epi32(256);
+  const __m256i w256x2 = _mm256_set1_epi16(256);
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  int col = 0;
+  for (; col + 8 <= W; col += 8) {
+    const __m256 dx = _mm256_loadu_ps(bdx + col), dy = _mm256_loadu_ps(bdy + col);
+    const __m256 nf = _mm256_loadu_ps(bn + col);
+    const __m256i ni = _mm256_cvttps_epi32(nf);
+    const __m256 step = _mm256_div_ps(_mm256_set1_ps(1.0f), nf);
+    const __m256 vcol = _mm256_cvtepi32_ps(_mm256_add_epi32(_mm256_set1_epi32(col), lane));
+    alignas(32) float lanes[8];
+    _mm256_store_ps(lanes, nf);
+    float nmax = lanes[0];
+    for (int l = 1; l < 8; ++l) nmax = std::max(nmax, lanes[l]);
+    __m256i acc = _mm256_setzero_si256();
+    for (int k = 0; k < static_cast<int>(nmax); ++k) {
+      const __m256 f = _mm256_sub_ps(_mm256_mul_ps(_mm256_set1_ps(static_cast<float>(k) + 0.5f), step), half);
+      const __m256 sx = _mm256_min_ps(_mm256_max_ps(_mm256_add_ps(vcol, _mm256_mul_ps(f, dx)), zero), xmax);
+      const __m256 sy = _mm256_min_ps(_mm256_max_ps(_mm256_add_ps(vrow, _mm256_mul_ps(f, dy)), zero), ymax);
+      const __m256 x0 = _mm256_cvtepi32_ps(_mm256_cvttps_epi32(sx)), y0 = _mm256_cvtepi32_ps(_mm256_cvttps_epi32(sy));
+      const __m256i fx = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(_mm256_sub_ps(sx, x0), k256), half));
+      const __m256i fy = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(_mm256_sub_ps(sy, y0), k256), half));
+      const __m256i idx = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(y0, vw), x0));
+      const __m256i qv = _mm256_i32gather_epi32(reinterpret_cast<const int*>(quad), idx, 4);
+      const __m256i left = _mm256_and_si256(qv, mask8), right = _mm256_and_si256(_mm256_srli_epi32(qv, 8), mask8);
+      const __m256i wxr = _mm256_or_si256(fx, _mm256_slli_epi32(fx, 16));
+      const __m256i wxl = _mm256_sub_epi16(w256x2, wxr);
+      const __m256i rows =
+          _mm256_srli_epi16(_mm256_add_epi16(_mm256_mullo_epi16(left, wxl), _mm256_mullo_epi16(right, wxr)), 1);
+      const __m256i wy = _mm256_or_si256(_mm256_sub_epi32(w256, fy), _mm256_slli_epi32(fy, 16));
+      const __m256i v = _mm256_madd_epi16(rows, wy);
+      acc = _mm256_add_epi32(acc, _mm256_and_si256(v, _mm256_cmpgt_epi32(ni, _mm256_set1_epi32(k))));
+    }
+    __m256 val = _mm256_div_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(acc), _mm256_set1_ps(1.0f / 32768.0f)), nf);
+    val = _mm256_add_ps(val, _mm256_loadu_ps(nz + col));
+    val = _mm256_add_ps(_mm256_min_ps(_mm256_max_ps(val, zero), _mm256_set1_ps(255.0f)), half);
+    const __m256i ints = _mm256_cvttps_epi32(val);
+    const __m128i lo = _mm256_castsi256_si128(ints), hi = _mm256_extracti128_si256(ints, 1);
+    const __m128i words = _mm_packs_epi32(lo, hi);
+    const __m128i bytes = _mm_packus_epi16(words, words);
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + col), bytes);
+  }
+  return col;
+}
+
+bool haveAvx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
+#endif
+
+}  // namespace
+
+// The fast blur: per row, the paths of all pixels (four at a time with SSE2), then the samples of eight (AVX2,
+// when the CPU has it) or four (SSE2) neighbouring pixels in the lanes, each lane stopping at its own sample
+// count, so the samples are those of one pixel at a time; grey samples are one load (a gather lane) from the quad
+// image and bilinear in 16-bit fixed point. The same samples as blurReference up to float rounding of the paths;
+// the bilinear weights are rounded to 1/256 (test: FastEffectsMatchTheReference).
+template <int C>
+void CameraRenderer::Impl::blurFast(std::size_t noise_offset, cv::Mat& dest) {
+  const int W = rays.w, H = rays.h;
+  const float exposure = 2.0f * static_cast<float>(0.5 * config.exposure_time);
+  const std::size_t stride = static_cast<std::size_t>(rays.stride);
+  const float* rx = rays.x.data();
+  const float* ry = rays.y.data();
+  const std::uint8_t* img = sharp.data;
+  const std::size_t sstep = sharp.step;
+  blur_dx.resize(static_cast<std::size_t>(W) + 4);
+  blur_dy.resize(static_cast<std::size_t>(W) + 4);
+  blur_n.resize(static_cast<std::size_t>(W) + 4);
+  if constexpr (C == 1) buildQuads(sharp, blur_quad);
+  if (pix_xx.empty()) {
+    const std::size_t n = static_cast<std::size_t>(W) * H;
+    pix_xx.resize(n);
+    pix_xy.resize(n);
+    pix_yx.resize(n);
+    pix_yy.resize(n);
+    for (int row = 0; row < H; ++row) {
+      for (int col = 0; col < W; ++col) {
+        const std::size_t m = static_cast<std::size_t>(row + 1) * stride + static_cast<std::size_t>(col + 1);
+        const float a = 0.5f * (rx[m + 1] - rx[m - 1]), b = 0.5f * (rx[m + stride] - rx[m - stride]);
+        const float c = 0.5f * (ry[m + 1] - ry[m - 1]), d = 0.5f * (ry[m + stride] - ry[m - stride]);
+        const float det = a * d - b * c;
+        const std::size_t i = static_cast<std::size_t>(row) * W + static_cast<std::size_t>(col);
+        pix_xx[i] = d / det;
+        pix_xy[i] = -b / det;
+        pix_yx[i] = -c / det;
+        pix_yy[i] = a / det;
+      }
+    }
+  }
+  [[maybe_unused]] const std::uint32_t* quad = blur_quad.data();  // grey: the SIMD lanes sample it
+  for (int row = 0; row < H; ++row) {
+    const Motion& mo = row_motion[static_cast<std::size_t>(row)];
+    std::uint8_t* dst = dest.ptr<std::uint8_t>(row);
+    const float* nz = config.noise_sigma > 0.0
+                          ? noise.data() + ((noise_offset + static_cast<std::size_t>(row) * W * C) & (kNoiseSize - 1))
+                          : zeros.data();
+    const float* wrow = depth.data() + static_cast<std::size_t>(row) * W;
+    const std::size_t mrow = static_cast<std::size_t>(row + 1) * stride + 1;  // pixel (row, 0) in the ray map
+    int col = 0;
+#if defined(__SSE2__)
+    {
+      // blurPathFast, four pixels at a time.
+      const __m128 vx = _mm_set1_ps(mo.v.x()), vy = _mm_set1_ps(mo.v.y()), vz = _mm_set1_ps(mo.v.z());
+      const __m128 wx = _mm_set1_ps(mo.w.x()), wy = _mm_set1_ps(mo.w.y()), wz = _mm_set1_ps(mo.w.z());
+      const __m128 one = _mm_set1_ps(1.0f), eps = _mm_set1_ps(1e-4f), vexp = _mm_set1_ps(exposure);
+      const std::size_t prow = static_cast<std::size_t>(row) * W;
+      for (; col + 4 <= W; col += 4) {
+        const std::size_t m = mrow + static_cast<std::size_t>(col), pm = prow + static_cast<std::size_t>(col);
+        const __m128 x = _mm_loadu_ps(rx + m), y = _mm_loadu_ps(ry + m);
+        const __m128 w = _mm_mul_ps(_mm_max_ps(_mm_loadu_ps(wrow + col), eps), vexp);
+        const __m128 xy = _mm_mul_ps(x, y);
+        // ux = w (x vz - vx) + wx x y - wy (1 + x^2) + wz y;  uy = w (y vz - vy) + wx (1 + y^2) - wy x y - wz x
+        const __m128 xx1 = _mm_add_ps(one, _mm_mul_ps(x, x)), yy1 = _mm_add_ps(one, _mm_mul_ps(y, y));
+        const __m128 rot_x = _mm_add_ps(_mm_sub_ps(_mm_mul_ps(wx, xy), _mm_mul_ps(wy, xx1)), _mm_mul_ps(wz, y));
+        const __m128 rot_y = _mm_sub_ps(_mm_sub_ps(_mm_mul_ps(wx, yy1), _mm_mul_ps(wy, xy)), _mm_mul_ps(wz, x));
+        const __m128 ux = _mm_add_ps(_mm_mul_ps(w, _mm_sub_ps(_mm_mul_ps(x, vz), vx)), _mm_mul_ps(rot_x, vexp));
+        const __m128 uy = _mm_add_ps(_mm_mul_ps(w, _mm_sub_ps(_mm_mul_ps(y, vz), vy)), _mm_mul_ps(rot_y, vexp));
+        const __m128 dx = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(pix_xx.data() + pm), ux),
+                                     _mm_mul_ps(_mm_loadu_ps(pix_xy.data() + pm), uy));
+        const __m128 dy = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(pix_yx.data() + pm), ux),
+                                     _mm_mul_ps(_mm_loadu_ps(pix_yy.data() + pm), uy));
+        const __m128 len = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)));
+        const __m128 q = _mm_min_ps(_mm_mul_ps(len, _mm_set1_ps(1.0f / 1.5f)), _mm_set1_ps(64.0f));
+        __m128 n = _mm_min_ps(_mm_add_ps(_mm_cvtepi32_ps(_mm_cvttps_epi32(q)), one), _mm_set1_ps(32.0f));
+        const __m128 short_path = _mm_cmplt_ps(len, _mm_set1_ps(0.25f));
+        n = _mm_or_ps(_mm_and_ps(short_path, one), _mm_andnot_ps(short_path, n));
+        _mm_storeu_ps(blur_dx.data() + col, dx);
+        _mm_storeu_ps(blur_dy.data() + col, dy);
+        _mm_storeu_ps(blur_n.data() + col, n);
+      }
+    }
+#endif
+    for (; col < W; ++col) {
+      const std::size_t m = mrow + static_cast<std::size_t>(col), pm = static_cast<std::size_t>(row) * W + col;
+      const float pix[4] = {pix_xx[pm], pix_xy[pm], pix_yx[pm], pix_yy[pm]};
+      const BlurPath p = blurPathFast(rx[m], ry[m], wrow[col], pix, mo, exposure);
+      blur_dx[static_cast<std::size_t>(col)] = p.dx;
+      blur_dy[static_cast<std::size_t>(col)] = p.dy;
+      blur_n[static_cast<std::size_t>(col)] = static_cast<float>(p.n);
+    }
+
+    col = 0;
+#if defined(ARDRONE_NAV_AVX2_DISPATCH)
+    if constexpr (C == 1) {
+      if (haveAvx2()) {
+        col = blurRowGreyAvx2(quad, W, H, row, blur_dx.data(), blur_dy.data(), blur_n.data(), nz, dst);
+      }
+    }
+#endif
+#if defined(__SSE2__)
+    if constexpr (C == 1) {
+      const __m128 xmax = _mm_set1_ps(static_cast<float>(W) - 1.001f);
+      const __m128 ymax = _mm_set1_ps(static_cast<float>(H) - 1.001f);
+      const __m128 zero = _mm_setzero_ps(), half = _mm_set1_ps(0.5f), k256 = _mm_set1_ps(256.0f);
+      const __m128 vw = _mm_set1_ps(static_cast<float>(W)), vrow = _mm_set1_ps(static_cast<float>(row));
+      const __m128i mask8 = _mm_set1_epi32(0x00FF00FF), w256 = _mm_set1_epi32(256);
+      const __m128i w256x2 = _mm_set1_epi16(256);
+      for (; col + 4 <= W; col += 4) {
+        const __m128 dx = _mm_loadu_ps(blur_dx.data() + col), dy = _mm_loadu_ps(blur_dy.data() + col);
+        const __m128 nf = _mm_loadu_ps(blur_n.data() + col);
+        const __m128i ni = _mm_cvttps_epi32(nf);
+        const __m128 step = _mm_div_ps(_mm_set1_ps(1.0f), nf);
+        const __m128 vcol = _mm_cvtepi32_ps(_mm_setr_epi32(col, col + 1, col + 2, col + 3));
+        alignas(16) float nmax_lanes[4];
+        _mm_store_ps(nmax_lanes, nf);
+        const int nmax = static_cast<int>(std::max(std::max(nmax_lanes[0], nmax_lanes[1]),
+                                                   std::max(nmax_lanes[2], nmax_lanes[3])));
+        __m128i acc = _mm_setzero_si128();
+        for (int k = 0; k < nmax; ++k) {
+          const __m128 f = _mm_sub_ps(_mm_mul_ps(_mm_set1_ps(static_cast<float>(k) + 0.5f), step), half);
+          const __m128 sx = _mm_min_ps(_mm_max_ps(_mm_add_ps(vcol, _mm_mul_ps(f, dx)), zero), xmax);
+          const __m128 sy = _mm_min_ps(_mm_max_ps(_mm_add_ps(vrow, _mm_mul_ps(f, dy)), zero), ymax);
+          const __m128 x0 = _mm_cvtepi32_ps(_mm_cvttps_epi32(sx)), y0 = _mm_cvtepi32_ps(_mm_cvttps_epi32(sy));
+          const __m128i fx = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_sub_ps(sx, x0), k256), half));
+          const __m128i fy = _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_sub_ps(sy, y0), k256), half));
+          alignas(16) std::int32_t off[4];
+          _mm_store_si128(reinterpret_cast<__m128i*>(off), _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(y0, vw), x0)));
+          const __m128i qv = _mm_setr_epi32(static_cast<int>(quad[off[0]]), static_cast<int>(quad[off[1]]),
+                                            static_cast<int>(quad[off[2]]), static_cast<int>(quad[off[3]]));
+          // 16-bit lanes: the left texels of both rows, then the right ones; weights 256 - fx and fx in both.
+          const __m128i left = _mm_and_si128(qv, mask8), right = _mm_and_si128(_mm_srli_epi32(qv, 8), mask8);
+          const __m128i wxr = _mm_or_si128(fx, _mm_slli_epi32(fx, 16));
+          const __m128i wxl = _mm_sub_epi16(w256x2, wxr);
+          // Each row's interpolation (<= 255 * 256), halved so that the signed 16-bit multiply-add takes it.
+          const __m128i rows = _mm_srli_epi16(
+              _mm_add_epi16(_mm_mullo_epi16(left, wxl), _mm_mullo_epi16(right, wxr)), 1);
+          const __m128i wy = _mm_or_si128(_mm_sub_epi32(w256, fy), _mm_slli_epi32(fy, 16));
+          const __m128i v = _mm_madd_epi16(rows, wy);  // top * (256 - fy) + bottom * fy
+          acc = _mm_add_epi32(acc, _mm_and_si128(v, _mm_cmplt_epi32(_mm_set1_epi32(k), ni)));
+        }
+        __m128 val = _mm_div_ps(_mm_mul_ps(_mm_cvtepi32_ps(acc), _mm_set1_ps(1.0f / 32768.0f)), nf);
+        val = _mm_add_ps(val, _mm_loadu_ps(nz + col));
+        val = _mm_add_ps(_mm_min_ps(_mm_max_ps(val, zero), _mm_set1_ps(255.0f)), half);
+        const __m128i bytes = _mm_cvttps_epi32(val);
+        const __m128i packed = _mm_packus_epi16(_mm_packs_epi32(bytes, bytes), bytes);
+        const std::int32_t four = _mm_cvtsi128_si32(packed);
+        std::memcpy(dst + col, &four, sizeof four);
+      }
+    }
+#endif
+    for (; col < W; ++col) {
+      const auto c = static_cast<std::size_t>(col);
+      blurPixelFixed<C>(img, sstep, W, H, col, row, blur_dx[c], blur_dy[c], static_cast<int>(blur_n[c]), nz + c * C,
+                        dst + c * C);
+    }
+  }
+}
+
+// The reference blur, the straightforward loop the fast one is checked against (config.reference_effects, for
+// tests): one pixel at a time, float bilinear samples.
+template <int C>
+void CameraRenderer::Impl::blurReference(std::size_t noise_offset, cv::Mat& dest) const {
+  const int W = rays.w, H = rays.h;
+  const float exposure = 2.0f * static_cast<float>(0.5 * config.exposure_time);
+  const std::size_t stride = static_cast<std::size_t>(rays.stride);
+  for (int row = 0; row < H; ++row) {
+    const Motion& mo = row_motion[static_cast<std::size_t>(row)];
+    std::uint8_t* dst = dest.ptr<std::uint8_t>(row);
+    const float* nz = config.noise_sigma > 0.0
+                          ? noise.data() + ((noise_offset + static_cast<std::size_t>(row) * W * C) & (kNoiseSize - 1))
+                          : zeros.data();
+    for (int col = 0; col < W; ++col) {
+      const std::size_t m = static_cast<std::size_t>(row + 1) * stride + (col + 1);
+      const BlurPath p = blurPath(rays.x.data(), rays.y.data(), m, stride,
+                                  depth[static_cast<std::size_t>(row) * W + col], mo, exposure);
+      const int n = p.n;
+      const float step = 1.0f / static_cast<float>(n);
+      float acc[3] = {0, 0, 0};
+      const std::uint8_t* img = sharp.data;
+      const std::size_t sstep = sharp.step;
+      for (int k = 0; k < n; ++k) {
+        const float f = (static_cast<float>(k) + 0.5f) * step - 0.5f;
+        // Clamped into [0, W - 1.001] so that the right and lower neighbours exist (edge pixels repeat).
+        const float sx = std::clamp(col + f * p.dx, 0.0f, W - 1.001f);
+        const float sy = std::clamp(row + f * p.dy, 0.0f, H - 1.001f);
+        const int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
+        const float fx = sx - static_cast<float>(x0), fy = sy - static_cast<float>(y0);
+        const std::uint8_t* p0 = img + static_cast<std::size_t>(y0) * sstep + static_cast<std::size_t>(x0) * C;
+        const std::uint8_t* p1 = p0 + sstep;
+        for (int ch = 0; ch < C; ++ch) {
+          const float top = p0[ch] + fx * (p0[ch + C] - p0[ch]);
+          const float bot = p1[ch] + fx * (p1[ch + C] - p1[ch]);
+          acc[ch] += top + fy * (bot - top);
+        }
+      }
+      for (int ch = 0; ch < C; ++ch) dst[col * C + ch] = toByte(acc[ch] / n + nz[col * C + ch]);
+    }
   }
 }
 

@@ -1,8 +1,11 @@
 // The camera renderer: geometry against cv::projectPoints (with and without lens distortion), occlusion, noise
-// statistics, determinism, mip-mapping against aliasing, rolling shutter, motion blur, the camera mounts.
+// statistics, determinism, mip-mapping against aliasing, rolling shutter, motion blur (the fast algorithms against
+// the reference ones), the camera mounts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <vector>
 
@@ -419,6 +422,171 @@ TEST(CameraRendererMotion, MotionBlurSmearsAlongTheMotion) {
   CameraRenderer sharp(world, config);
   sharp.renderGrey(sideways(2.0), 0.0, moving);
   EXPECT_LT(riseWidth(moving, 180), 2.2);
+}
+
+// A textured room (floor, ceiling, four walls, two boxes) for comparing renders: blotchy texture at two scales
+// with hard-edged patches, so both smooth gradients and sharp steps are blurred.
+cv::Mat blotchTexture(std::uint64_t seed) {
+  cv::RNG rng(seed);
+  cv::Mat fine(256, 256, CV_8UC3), coarse(32, 32, CV_8UC3);
+  rng.fill(fine, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(coarse, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(fine, fine, cv::Size(0, 0), 1.5);
+  cv::resize(coarse, coarse, fine.size(), 0, 0, cv::INTER_CUBIC);
+  cv::Mat tex;
+  cv::addWeighted(fine, 1.5, coarse, 0.6, -0.55 * 128, tex);
+  for (int k = 0; k < 12; ++k) {
+    const cv::Point a(rng.uniform(0, 256), rng.uniform(0, 256));
+    const cv::Point b = a + cv::Point(rng.uniform(10, 60), rng.uniform(10, 60));
+    cv::rectangle(tex, a, b, cv::Scalar::all(rng.uniform(0, 2) * 220 + 20), cv::FILLED);
+  }
+  return tex;
+}
+
+World texturedRoom() {
+  World world;
+  int mat[4];
+  for (int k = 0; k < 4; ++k) {
+    Material m;
+    m.name = "blotch" + std::to_string(k);
+    m.image = blotchTexture(100 + k);
+    m.tile = Eigen::Vector2d(1.0 + 0.3 * k, 1.0 + 0.3 * k);
+    mat[k] = world.addMaterial(m);
+  }
+  const auto plane = [&](const std::string& name, const Eigen::Vector3d& corner, const Eigen::Vector3d& u,
+                         const Eigen::Vector3d& v, int material) {
+    Surface s;
+    s.name = name;
+    s.corner = corner;
+    s.u = u;
+    s.v = v;
+    s.material = material;
+    world.addPlane(s);
+  };
+  plane("floor", {-4, -3, 0}, {8, 0, 0}, {0, 6, 0}, mat[0]);
+  plane("ceiling", {-4, -3, 2.8}, {8, 0, 0}, {0, 6, 0}, mat[1]);
+  plane("front", {4, -3, 0}, {0, 6, 0}, {0, 0, 2.8}, mat[2]);
+  plane("back", {-4, -3, 0}, {0, 6, 0}, {0, 0, 2.8}, mat[2]);
+  plane("left", {-4, 3, 0}, {8, 0, 0}, {0, 0, 2.8}, mat[3]);
+  plane("right", {-4, -3, 0}, {8, 0, 0}, {0, 0, 2.8}, mat[3]);
+  BoxSpec box;
+  box.name = "crate";
+  box.centre = Eigen::Vector3d(1.8, 0.4, 0.6);
+  box.size = Eigen::Vector3d(0.6, 0.6, 0.6);
+  box.yaw = 0.4;
+  std::fill(std::begin(box.face_material), std::end(box.face_material), mat[1]);
+  world.addBox(box);
+  box.name = "pillar";
+  box.centre = Eigen::Vector3d(2.6, -0.9, 1.0);
+  box.size = Eigen::Vector3d(0.3, 0.4, 2.0);
+  box.yaw = -0.2;
+  std::fill(std::begin(box.face_material), std::end(box.face_material), mat[0]);
+  world.addBox(box);
+  return world;
+}
+
+struct ImageDifference {
+  double mean = 0.0;  // grey levels, mean absolute difference over all pixels (and channels)
+  int p99 = 0;        // 99th percentile of the absolute difference
+  int max = 0;
+  double over4 = 0.0;  // fraction of the pixels (and channels) that differ by more than 4 grey levels
+};
+
+ImageDifference difference(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  d = d.reshape(1);
+  long histogram[256] = {};
+  double sum = 0.0;
+  for (int r = 0; r < d.rows; ++r) {
+    for (int c = 0; c < d.cols; ++c) {
+      const int v = d.at<uchar>(r, c);
+      ++histogram[v];
+      sum += v;
+    }
+  }
+  ImageDifference out;
+  const long n = static_cast<long>(d.total());
+  out.mean = sum / static_cast<double>(n);
+  long below = 0;
+  bool found = false;
+  for (int v = 0; v < 256; ++v) {
+    below += histogram[v];
+    if (!found && below >= (99 * n + 99) / 100) {
+      out.p99 = v;
+      found = true;
+    }
+    if (histogram[v] > 0) out.max = v;
+    if (v > 4) out.over4 += static_cast<double>(histogram[v]) / static_cast<double>(n);
+  }
+  return out;
+}
+
+// The fast rolling shutter (band set-ups shared, rows interpolated) and motion blur (paths four or eight pixels
+// at a time, fixed-point bilinear samples) against the reference algorithms (every row's own pose; one pixel
+// and one float sample at a time), with both effects on: the benchmark's motion and a faster, rotating one, in
+// grey and BGR, at 640 px and at an odd width (637: the AVX2, SSE2 and scalar parts of a row all run).
+TEST(CameraRendererMotion, FastEffectsMatchTheReference) {
+  const World world = texturedRoom();
+  struct Motion {
+    const char* name;
+    Eigen::Vector3d velocity, angular_velocity;
+  };
+  const Motion motions[] = {
+      {"1 m/s forward, 60 deg/s yaw", {1.0, 0.0, 0.0}, {0.0, 0.0, 60.0 * kDeg}},
+      {"1.5 m/s sideways and up, 90 deg/s yaw, roll and pitch", {0.3, 1.5, 0.4}, {0.6, -0.5, 90.0 * kDeg}},
+  };
+  for (const int width : {640, 637}) {
+    CameraRendererConfig config = CameraRendererConfig::ardroneFront();
+    config.intrinsics.width = width;
+    config.intrinsics.cx = (width - 1) / 2.0;
+    config.noise_sigma = 0.0;  // the same noise would be added to both; without it the difference is the algorithms'
+    config.rolling_shutter = true;
+    config.motion_blur = true;
+    CameraRenderer fast(world, config);
+    CameraRendererConfig ref_config = config;
+    ref_config.reference_effects = true;
+    CameraRenderer reference(world, ref_config);
+    CameraRendererConfig still_config = config;
+    still_config.rolling_shutter = still_config.motion_blur = false;
+    CameraRenderer still(world, still_config);
+    for (const Motion& m : motions) {
+      DroneTruth truth;
+      truth.position = Eigen::Vector3d(0.0, 0.0, 1.2);
+      truth.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.15, Eigen::Vector3d::UnitZ()));
+      truth.velocity = m.velocity;
+      truth.angular_velocity = m.angular_velocity;
+      const CameraTrajectory traj = CameraRenderer::trajectoryFromTruth(truth, fast.bodyFromCamera());
+      for (const bool bgr : {false, true}) {
+        cv::Mat a, b, c;
+        if (bgr) {
+          fast.renderBgr(traj, 0.0, a);
+          reference.renderBgr(traj, 0.0, b);
+          still.renderBgr(traj, 0.0, c);
+        } else {
+          fast.renderGrey(traj, 0.0, a);
+          reference.renderGrey(traj, 0.0, b);
+          still.renderGrey(traj, 0.0, c);
+        }
+        const ImageDifference d = difference(a, b);
+        const ImageDifference effects = difference(b, c);
+        std::printf("[ info     ] %d px, %s, %s: fast vs reference mean %.3f, p99 %d, max %d grey levels, "
+                    "%.4f %% over 4 (the effects themselves: mean %.2f, p99 %d)\n",
+                    width, m.name, bgr ? "BGR" : "grey", d.mean, d.p99, d.max, 100.0 * d.over4, effects.mean,
+                    effects.p99);
+        // Measured: mean <= 0.012, p99 0, max 12, <= 0.011 % of the values over 4 levels. Those are a few
+        // dozen pixels along one occluding edge of the crate under the faster motion, from interpolating each
+        // row's matrices across the band (rolling shutter alone: up to 58 levels on 0.022 %; the interpolation
+        // between a band's first and last rows that came before it: 0.019 %); hence a bound on their share
+        // rather than on the maximum.
+        EXPECT_LT(d.mean, 0.25) << width << " px, " << m.name << (bgr ? ", BGR" : ", grey");
+        EXPECT_LE(d.p99, 1) << width << " px, " << m.name << (bgr ? ", BGR" : ", grey");
+        EXPECT_LT(d.over4, 1e-3) << width << " px, " << m.name << (bgr ? ", BGR" : ", grey");
+        // The comparison means something: the effects change the image far more than the fast path does.
+        EXPECT_GT(effects.mean, 3.0) << width << " px, " << m.name;
+      }
+    }
+  }
 }
 
 TEST(CameraRendererMounts, FrontAndBottomCameras) {

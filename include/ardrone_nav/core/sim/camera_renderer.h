@@ -65,6 +65,10 @@ struct CameraRendererConfig {
   double readout_time = 0.040;
   bool motion_blur = false;
   double exposure_time = 0.008;  ///< s, motion-blur exposure (centred on each row's time)
+  /// Renders rolling shutter and motion blur with the straightforward reference algorithms instead of the fast
+  /// ones (each row's matrices from its own pose; the blur one pixel and one float bilinear sample at a time).
+  /// The same physical model, several times slower: for the tests that bound the fast path's difference.
+  bool reference_effects = false;
   bool antialias_edges = true;   ///< 4 samples per pixel on the edges between surfaces
   double near_clip = 0.02;       ///< m: nothing nearer than this to the camera is drawn
   unsigned char background = 0;  ///< grey level where no surface is seen
