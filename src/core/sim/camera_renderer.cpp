@@ -298,6 +298,7 @@ inline void wRange(const Projected& p, const TileBox& b, float& lo, float& hi) {
 struct Setup {
   std::vector<Xform> xf;
   std::vector<Projected> pr;
+  std::vector<double> side;  // m: the camera's signed distance to each surface's plane (normal side positive)
 };
 
 void plumbBob(const CameraIntrinsics& k, double x, double y, double& xd, double& yd, Eigen::Matrix2d* jac) {
@@ -408,6 +409,7 @@ struct CameraRenderer::Impl {
   // Scratch, reused frame to frame.
   Setup frame_setup, band_setup[2], reference_setup;
   std::vector<Xform> row_xf;  // rolling shutter: kTile rows x surfaces
+  Eigen::Isometry3d row_poses[kTile];  // rolling shutter: a band's rows' poses, when a surface needs them
   std::vector<std::vector<std::uint16_t>> tile_cands;
   std::vector<std::uint16_t> band_surfaces;
   std::vector<std::uint8_t> band_mark;
@@ -575,9 +577,13 @@ struct CameraRenderer::Impl {
   void makeSetup(const Eigen::Isometry3d& pose, Setup& s) const {
     s.xf.resize(surfaces.size());
     s.pr.resize(surfaces.size());
+    s.side.resize(surfaces.size());
     const Eigen::Matrix3d rt = pose.linear().transpose();
     const Eigen::Vector3d c = pose.translation();
-    for (std::size_t i = 0; i < surfaces.size(); ++i) xformFor(surfaces[i], rt, c, s.xf[i], &s.pr[i]);
+    for (std::size_t i = 0; i < surfaces.size(); ++i) {
+      xformFor(surfaces[i], rt, c, s.xf[i], &s.pr[i]);
+      s.side[i] = surfaces[i].normal.dot(c - surfaces[i].corner);
+    }
   }
 
   double rowTime(double time, int row) const {
@@ -1024,9 +1030,26 @@ void CameraRenderer::Impl::render(const CameraTrajectory& traj, double time, boo
       }
     } else if (rs) {
       const float span = static_cast<float>(std::max(1, row_b - row0));
-      for (int r = 0; r < rows; ++r) {
-        const float alpha = static_cast<float>(r) / span;
-        for (const std::uint16_t s : band_surfaces) {
+      bool have_row_poses = false;
+      for (const std::uint16_t s : band_surfaces) {
+        // Not where the camera comes within a few centimetres of the surface's plane: there the matrices
+        // (which scale with 1 / distance) are not linear over the band, and a one-sided face may turn
+        // towards the camera within it. Such surfaces (a plane seen nearly edge-on) get every row's own set-up.
+        const double sa = band_setup[0].side[s], sb = band_setup[1].side[s];
+        if (sa * sb <= 0.0 || std::abs(sb - sa) > 0.01 * std::min(std::abs(sa), std::abs(sb))) {
+          if (!have_row_poses) {
+            for (int r = 0; r < rows; ++r) row_poses[static_cast<std::size_t>(r)] = traj(rowTime(time, row0 + r));
+            have_row_poses = true;
+          }
+          for (int r = 0; r < rows; ++r) {
+            const Eigen::Isometry3d& pose = row_poses[static_cast<std::size_t>(r)];
+            xformFor(surfaces[s], pose.linear().transpose(), pose.translation(),
+                     row_xf[static_cast<std::size_t>(r) * ns + s], nullptr);
+          }
+          continue;
+        }
+        for (int r = 0; r < rows; ++r) {
+          const float alpha = static_cast<float>(r) / span;
           const Xform& a = band_setup[0].xf[s];
           const Xform& b = band_setup[1].xf[s];
           Xform& o = row_xf[static_cast<std::size_t>(r) * ns + s];

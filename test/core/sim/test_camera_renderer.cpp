@@ -489,7 +489,6 @@ struct ImageDifference {
   double mean = 0.0;  // grey levels, mean absolute difference over all pixels (and channels)
   int p99 = 0;        // 99th percentile of the absolute difference
   int max = 0;
-  double over4 = 0.0;  // fraction of the pixels (and channels) that differ by more than 4 grey levels
 };
 
 ImageDifference difference(const cv::Mat& a, const cv::Mat& b) {
@@ -517,7 +516,6 @@ ImageDifference difference(const cv::Mat& a, const cv::Mat& b) {
       found = true;
     }
     if (histogram[v] > 0) out.max = v;
-    if (v > 4) out.over4 += static_cast<double>(histogram[v]) / static_cast<double>(n);
   }
   return out;
 }
@@ -570,18 +568,14 @@ TEST(CameraRendererMotion, FastEffectsMatchTheReference) {
         }
         const ImageDifference d = difference(a, b);
         const ImageDifference effects = difference(b, c);
-        std::printf("[ info     ] %d px, %s, %s: fast vs reference mean %.3f, p99 %d, max %d grey levels, "
-                    "%.4f %% over 4 (the effects themselves: mean %.2f, p99 %d)\n",
-                    width, m.name, bgr ? "BGR" : "grey", d.mean, d.p99, d.max, 100.0 * d.over4, effects.mean,
-                    effects.p99);
-        // Measured: mean <= 0.012, p99 0, max 12, <= 0.011 % of the values over 4 levels. Those are a few
-        // dozen pixels along one occluding edge of the crate under the faster motion, from interpolating each
-        // row's matrices across the band (rolling shutter alone: up to 58 levels on 0.022 %; the interpolation
-        // between a band's first and last rows that came before it: 0.019 %); hence a bound on their share
-        // rather than on the maximum.
+        std::printf("[ info     ] %d px, %s, %s: fast vs reference mean %.3f, p99 %d, max %d grey levels "
+                    "(the effects themselves: mean %.2f, p99 %d)\n",
+                    width, m.name, bgr ? "BGR" : "grey", d.mean, d.p99, d.max, effects.mean, effects.p99);
+        // Measured: mean <= 0.007, p99 0, max 3. (Rolling shutter alone, interpolated rows against each row's
+        // own set-up: mean <= 0.002, max 1, except a handful of pixels at 637 px, up to 12.)
         EXPECT_LT(d.mean, 0.25) << width << " px, " << m.name << (bgr ? ", BGR" : ", grey");
         EXPECT_LE(d.p99, 1) << width << " px, " << m.name << (bgr ? ", BGR" : ", grey");
-        EXPECT_LT(d.over4, 1e-3) << width << " px, " << m.name << (bgr ? ", BGR" : ", grey");
+        EXPECT_LE(d.max, 8) << width << " px, " << m.name << (bgr ? ", BGR" : ", grey");
         // The comparison means something: the effects change the image far more than the fast path does.
         EXPECT_GT(effects.mean, 3.0) << width << " px, " << m.name;
       }
