@@ -147,8 +147,8 @@ class TrackerNodelet : public nodelet::Nodelet {
       Lock lock(inputs_mutex_);
       trk::SlamPlacement& p = inputs_.placement;
       p.oriented = m->slam_oriented;
-      p.placed = m->slam_placed && m->scale > 0.0;
-      p.scale = m->scale;
+      p.placed = m->slam_placed && m->slam_scale > 0.0;
+      p.scale = m->slam_scale;
       p.yaw = m->slam_yaw;
       p.translation = Eigen::Vector3d(m->slam_translation.x, m->slam_translation.y, m->slam_translation.z);
       inputs_.scale = m->scale_valid ? m->scale : 0.0;

@@ -90,6 +90,7 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   v.anchor_at_map_origin = p.boolean("anchor_at_map_origin", v.anchor_at_map_origin);
   v.anchor_history = p.number("anchor_history", v.anchor_history, 1.0, 3600.0);
   v.climb_scale_min_height = p.number("climb_scale_min_height", v.climb_scale_min_height, 0.0, 100.0);
+  v.climb_scale_poses = p.integer("climb_scale_poses", v.climb_scale_poses, 1, 1000);
   v.initial_scale_relative_sigma = p.number("initial_scale_relative_sigma", v.initial_scale_relative_sigma, 0.0, 10.0);
   v.pair_interval = p.number("scale_pair_interval", v.pair_interval, 0.1, 30.0);
   v.pair_max_interval = p.number("scale_pair_max_interval", v.pair_max_interval, 0.1, 60.0);
@@ -348,6 +349,7 @@ void toFilterState(const est::StateEstimator& estimator, const std::string& map_
   const est::SlamToWorld& T = estimator.slamToWorld();
   out.slam_oriented = T.oriented();
   out.slam_placed = T.placed();
+  out.slam_scale = T.placed() ? T.scale() : 0.0;
   out.slam_yaw = T.yawOffset();
   out.slam_translation.x = T.translation().x();
   out.slam_translation.y = T.translation().y();

@@ -67,6 +67,9 @@ std::string EstimatorOptions::validate() const {
   check(visual.resync_after_rejections >= 1, "visual.resync_after_rejections must be >= 1");
   check(in(visual.initial_scale, 0.0, 1e3), "visual.initial_scale must be in [0, 1000] (0: unknown)");
   check(in(visual.initial_scale_relative_sigma, 0.0, 10.0), "visual.initial_scale_relative_sigma must be in [0, 10]");
+  check(visual.climb_scale_poses >= 1, "visual.climb_scale_poses must be at least 1");
+  check(in(visual.climb_scale_min_height, 0.0, 100.0), "visual.climb_scale_min_height must be in [0, 100] m");
+  check(in(visual.anchor_history, 1.0, 3600.0), "visual.anchor_history must be in [1, 3600] s");
   check(in(visual.pair_interval, 0.1, 30.0), "visual.pair_interval must be in [0.1, 30] s");
   check(in(visual.pair_max_interval, 0.1, 60.0) && visual.pair_max_interval >= visual.pair_interval,
         "visual.pair_max_interval must be in [pair_interval, 60] s");
@@ -160,6 +163,7 @@ void StateEstimator::reset() {
   odometry_history_.clear();
   history_.clear();
   origin_valid_ = anchored_ = false;
+  climb_ratios_.clear();
   odom_alignment_yaw_ = 0.0;
   odom_alignment_translation_.setZero();
   tracker_was_tracking_ = false;
@@ -312,6 +316,7 @@ void StateEstimator::setTrackerStatus(TrackerStatus status, double stamp) {
     tracker_was_tracking_ = false;
     anchored_ = false;
     origin_valid_ = false;  // the new map's origin comes with its first tracked frame
+    climb_ratios_.clear();
     ++counters_.map_resets;
   }
   if (tracking) tracker_was_tracking_ = true;
@@ -682,20 +687,19 @@ StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, cons
   if (!transform_.placed() && fresh) {
     double known = scale_.estimate().valid ? scale_.estimate().scale : vo.initial_scale;
     if (known <= 0.0) {
-      // The climb since the map's origin is a scale pair of its own (vertical only: the sonar against the map),
-      // and the first one: it places the map at once.
-      known = scaleFromTheClimb(slam_from_camera, core);
-      if (known > 0.0) {
-        ScalePair climb;
-        climb.visual = Eigen::Vector3d(0.0, 0.0, slam_from_camera.translation().z() - origin_pose_.translation().z());
-        climb.metric = Eigen::Vector3d(0.0, 0.0, known * climb.visual.z());
-        climb.start_time = origin_time_;
-        climb.end_time = core.time;
-        if (scale_.add(climb) == ScalePairResult::Added) {
-          ++counters_.scale_pairs_added;
-          if (scale_.estimate().valid) known = scale_.estimate().scale;
-        }
+      // The climb since the map's origin (the sonar against the map) places the map at once.
+      // The median over the first poses high enough: one pose, a young map's first, can be off by 15 %.
+      known = 0.0;
+      const double ratio = scaleFromTheClimb(slam_from_camera, core);
+      if (ratio > 0.0) climb_ratios_.push_back(ratio);
+      if (static_cast<int>(climb_ratios_.size()) >= vo.climb_scale_poses) {
+        std::vector<double> sorted = climb_ratios_;
+        std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+        known = sorted[sorted.size() / 2];
+        climb_ratios_.clear();
       }
+      // Not kept as a scale pair: measured on the young map, it can differ by up to ~10 % from what the map's
+      // later adjustments make of it (the first keyframes with a wider baseline); the pairs take over from it.
     }
     if (known > 0.0 && !placeAtMapOrigin(known)) {
       transform_.placeBody(known, slam_from_camera, options_.body_from_camera, core.x.head<3>());

@@ -196,6 +196,7 @@ void MapMaker::reset() {
     refine_queue_.clear();
     global_ba_needed_ = false;
     unit_ = 1.0;
+    unit_depths_.clear();
     publish();
   });
 }
@@ -232,6 +233,7 @@ std::string MapMaker::load(const std::string& path) {
     if (error.empty()) {
       map_ = std::move(loaded);
       unit_ = 1.0;
+      unit_depths_.clear();  // a loaded map's unit is left as it is
       for (auto& kf : map_.keyframes) computeDescriptors(*kf);
       refine_queue_.clear();
       global_ba_needed_ = false;
@@ -274,13 +276,21 @@ void MapMaker::holdScale() {
   KeyFrame* first = nullptr;
   for (auto& kf : map_.keyframes)
     if (kf->fixed) first = kf.get();
-  // The first keyframe sits at the origin: scaling the world about it keeps its pose. Without it (culled, or a
-  // loaded map without one) or with too few of its points left, the unit is left alone.
-  if (first == nullptr || first->measurements.size() < 20 || first->camera_from_world.translation().norm() > 1e-9) {
-    return;
+  // The first keyframe sits at the origin: scaling the world about it keeps its pose. The unit is the depths of the
+  // points the map was made with, as seen from it: the median ratio of their depths now to their depths then (a
+  // fixed set, so that points added to or culled from the first keyframe later do not move the unit).
+  if (first == nullptr || first->camera_from_world.translation().norm() > 1e-9) return;
+  std::vector<double> ratios;
+  ratios.reserve(unit_depths_.size());
+  for (const auto& [id, depth] : unit_depths_) {
+    auto it = map_.points.find(id);
+    if (it == map_.points.end()) continue;
+    const double z = (first->camera_from_world * it->second.position).z();
+    if (z > 0.0) ratios.push_back(z / depth);
   }
-  map_.updateMeanDepth(*first);
-  const double s = 1.0 / first->mean_depth;
+  if (ratios.size() < 20) return;  // too few of them left: the unit is left alone
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  const double s = 1.0 / ratios[ratios.size() / 2];
   if (!std::isfinite(s) || s <= 0.0 || std::abs(s - 1.0) < 1e-4) return;
   for (auto& [id, p] : map_.points) p.position *= s;
   for (auto& kf : map_.keyframes) {
@@ -356,6 +366,14 @@ void MapMaker::doInitialise(const InitResult& init) {
   addNewPoints(b, a, config_.max_new_points, seedCorners(b));
   addNewPoints(a, b, config_.max_new_points, seedCorners(a));
   ba_.adjust(map_, {b.id});
+  // The points the unit is held by (hold_scale), with their depths in the first keyframe now.
+  unit_depths_.clear();
+  for (const Measurement& m : a.measurements) {
+    auto it = map_.points.find(m.point);
+    if (it == map_.points.end()) continue;
+    const double z = (a.camera_from_world * it->second.position).z();
+    if (z > 0.0) unit_depths_.emplace_back(m.point, z);
+  }
   computeDescriptors(a);
   computeDescriptors(b);
   global_ba_needed_ = true;

@@ -35,6 +35,7 @@
 #include <deque>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -138,6 +139,8 @@ struct VisualOptions {
   /// low, the map made higher up): the sonar's height change over the map's, once it exceeds this. It places the
   /// map at once, seconds before the first scale pair; pairs refine it (0: off).
   double climb_scale_min_height = 0.3;
+  /// Poses whose climb ratios' median is that first scale (fresh poses, one per image: 15 is 0.5 s).
+  int climb_scale_poses = 15;
   /// sigma of initial_scale relative to it, until pairs give the scale's own accuracy.
   double initial_scale_relative_sigma = 0.1;
   double pair_interval = 2.0;       ///< s, a scale pair spans this ([tum] 2 s)
@@ -436,7 +439,8 @@ class StateEstimator {
   /// The scale from the climb since the map origin (climb_scale_min_height), or 0.
   double scaleFromTheClimb(const Eigen::Isometry3d& slam_from_camera, const FilterCore& core) const;
   bool origin_valid_ = false, anchored_ = false;
-  bool position_unknown_ = false;  // anchored just now: the next position update first widens the position's P
+  bool position_unknown_ = false;
+  std::vector<double> climb_ratios_;  // the climb's scale per pose until climb_scale_poses of them  // anchored just now: the next position update first widens the position's P
   double origin_time_ = 0.0;  // measurement time (stamp - video delay)
   Eigen::Isometry3d origin_pose_ = Eigen::Isometry3d::Identity();
   Eigen::Vector3d origin_world_ = Eigen::Vector3d::Zero();

@@ -35,8 +35,9 @@ namespace tracking {
 
 struct MapMakerConfig {
   bool synchronous = false;          ///< do the work in the caller's thread (tests); no thread is started
-  /// After every adjustment, scale the map about the first keyframe (the origin) so that the median depth of its
-  /// points is 1 again: the unit stays what the initialisation defined (the first view's median depth), while
+  /// After every adjustment, scale the map about the first keyframe (the origin) so that the points the map was made
+  /// with keep their depths in it (the median ratio to their first depths is 1): the unit stays what the
+  /// initialisation defined (the first view's median depth), while
   /// the adjustments of a young map, made from 1-3 deg of parallax, would otherwise let it wander by tens of %
   /// as keyframes with a wider baseline arrive (the bundle adjustment fixes the first keyframe's pose, not the
   /// scale).
@@ -133,7 +134,7 @@ class MapMaker {
   void doStatistics(const std::vector<PointStatistic>& statistics);
   bool doIdleWork();
   void publish();
-  /// hold_scale: the map scaled about the origin back to a median depth of 1 in the first keyframe.
+  /// hold_scale: the map scaled about the origin so that the initial points keep their depths in the first keyframe.
   void holdScale();
   /// Per level, the keyframe's corners good enough to seed points (Shi-Tomasi score, index), best first.
   using SeedCorners = std::vector<std::vector<std::pair<double, int>>>;
@@ -155,6 +156,7 @@ class MapMaker {
   Map map_;
   std::uint64_t version_ = 0;
   double unit_ = 1.0;  ///< MapSnapshot::unit (mapping thread)
+  std::vector<std::pair<int, double>> unit_depths_;  ///< hold_scale: the first map's points, their first depths
   bool global_ba_needed_ = false;
   std::deque<int> refine_queue_;  ///< new points to look for in other keyframes
   std::deque<std::pair<double, double>> cpu_samples_;  ///< (wall s, thread cpu s)
