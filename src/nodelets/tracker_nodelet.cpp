@@ -188,10 +188,18 @@ class TrackerNodelet : public nodelet::Nodelet {
                         : "map dropped: INITIALIZING, the next view with enough parallax makes a new map";
     });
     trigger("tracker/start_init", [this](std_srvs::Trigger::Response& res) {
-      std::shared_ptr<trk::Tracker> tracker = currentTracker();
+      std::shared_ptr<trk::Tracker> tracker;
+      {
+        Lock lock(tracker_mutex_);
+        tracker = tracker_;
+        // Before the first image (the video stream starts a moment after the services): the first frame will be
+        // the first keyframe, as the caller asked, not an error it would have to retry.
+        if (!tracker) start_pending_ = true;
+      }
       if (!tracker) {
-        res.success = false;
-        res.message = "no camera_info received yet (does the driver stream the front camera?)";
+        publishInitializingOnce();
+        res.success = true;
+        res.message = "no image yet: the first frame will be the first keyframe";
         return;
       }
       if (params_.core.init_mode == trk::InitMode::Explicit) {
@@ -280,6 +288,10 @@ class TrackerNodelet : public nodelet::Nodelet {
           if (tracker_) NODELET_WARN("Tracker: the camera calibration changed: the map is dropped");
           tracker_ = std::make_shared<trk::Tracker>(trk::Camera(camera), live_config_);
           camera_info_ = info;
+          if (start_pending_) {
+            if (params_.core.init_mode == trk::InitMode::Explicit) tracker_->startInit();
+            start_pending_ = false;
+          }
           setCameraError("");
           NODELET_INFO("Tracker: camera %dx%d fx %.1f fy %.1f k1 %.3f k2 %.3f", camera.width, camera.height, camera.fx,
                        camera.fy, camera.k1, camera.k2);
@@ -490,7 +502,8 @@ class TrackerNodelet : public nodelet::Nodelet {
   }
 
   TrackerParameters params_;
-  std::mutex tracker_mutex_;  // guards tracker_, camera_info_ and live_config_
+  std::mutex tracker_mutex_;  // guards tracker_, camera_info_, live_config_ and start_pending_
+  bool start_pending_ = false;  // start_init before the first image: applied to the tracker when it is made
   trk::TrackerConfig live_config_;  // the configuration new trackers get, with the live thresholds
   std::shared_ptr<trk::Tracker> tracker_;
   sensor_msgs::CameraInfoConstPtr camera_info_;

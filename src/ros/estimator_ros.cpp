@@ -28,6 +28,16 @@ geometry_msgs::Quaternion quaternionFromRpy(double roll, double pitch, double ya
 
 }  // namespace
 
+Eigen::Isometry3d readCameraMount(ParameterReader& p) {
+  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
+  mount.translation() = Eigen::Vector3d(p.number("camera_x", 0.21, -10.0, 10.0), p.number("camera_y", 0.0, -10.0, 10.0),
+                                        p.number("camera_z", 0.0, -10.0, 10.0));
+  mount.linear() = est::rotationFromRollPitchYaw(p.number("camera_roll", -est::kPiValue / 2, -7.0, 7.0),
+                                                 p.number("camera_pitch", 0.0, -7.0, 7.0),
+                                                 p.number("camera_yaw", -est::kPiValue / 2, -7.0, 7.0));
+  return mount;
+}
+
 EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   ParameterReader p(private_nh);
   EstimatorParameters out;
@@ -113,13 +123,7 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   nav.altitude_refresh = p.number("altitude_refresh", nav.altitude_refresh, 0.0, 10.0);
 
   // E_DC: the camera's optical frame in the body frame.
-  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
-  mount.translation() = Eigen::Vector3d(p.number("camera_x", 0.21, -10.0, 10.0), p.number("camera_y", 0.0, -10.0, 10.0),
-                                        p.number("camera_z", 0.0, -10.0, 10.0));
-  mount.linear() = est::rotationFromRollPitchYaw(p.number("camera_roll", -est::kPiValue / 2, -7.0, 7.0),
-                                                 p.number("camera_pitch", 0.0, -7.0, 7.0),
-                                                 p.number("camera_yaw", -est::kPiValue / 2, -7.0, 7.0));
-  o.body_from_camera = mount;
+  o.body_from_camera = readCameraMount(p);
 
   o.buffer_duration = p.number("buffer_duration", o.buffer_duration, 0.05, 10.0);
   o.max_step = p.number("max_step", o.max_step, 1e-4, 0.1);

@@ -8,14 +8,12 @@
 #include <opencv2/imgproc.hpp>
 #include <sensor_msgs/point_cloud2_iterator.h>
 
-#include "ardrone_nav/core/estimation/filter_model.h"
-#include "ardrone_nav/core/estimation/slam_transform.h"
+#include "ardrone_nav/ros/estimator_ros.h"
 #include "ardrone_nav/ros/parameters.h"
 
 namespace ardrone_nav {
 
 namespace trk = core::tracking;
-namespace est = core::estimation;
 
 TrackerParameters readTrackerParameters(const ros::NodeHandle& private_nh) {
   ParameterReader p(private_nh);
@@ -53,14 +51,8 @@ TrackerParameters readTrackerParameters(const ros::NodeHandle& private_nh) {
   out.use_prior = p.boolean("use_prior", out.use_prior);
   out.prior_max_ahead = p.number("prior_max_ahead", out.prior_max_ahead, 0.0, 1.0);
   out.map_rate = p.number("map_rate", out.map_rate, 0.01, 30.0);
-  // The camera mount, as the estimator reads it (the same parameter names and defaults: ardroneFrontCameraMount).
-  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();
-  mount.translation() = Eigen::Vector3d(p.number("camera_x", 0.21, -10.0, 10.0), p.number("camera_y", 0.0, -10.0, 10.0),
-                                        p.number("camera_z", 0.0, -10.0, 10.0));
-  mount.linear() = est::rotationFromRollPitchYaw(p.number("camera_roll", -est::kPiValue / 2, -7.0, 7.0),
-                                                 p.number("camera_pitch", 0.0, -7.0, 7.0),
-                                                 p.number("camera_yaw", -est::kPiValue / 2, -7.0, 7.0));
-  out.body_from_camera = mount;
+  // The camera mount, as the estimator reads it (the same parameter names and defaults).
+  out.body_from_camera = readCameraMount(p);
   if (!p.ok()) throw std::runtime_error("Tracker: bad parameters:\n" + p.report());
   return out;
 }

@@ -18,6 +18,8 @@
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <opencv2/core.hpp>
+#include <visualization_msgs/MarkerArray.h>
 
 #include "ardrone_nav/SimFrame.h"
 #include "ardrone_nav/SimLinkConfig.h"
@@ -130,7 +132,8 @@ int main(int argc, char** argv) {
     ROS_FATAL("ardrone_sim: cannot load the world: %s", world.error().message.c_str());
     return 1;
   }
-  auto created = sim::Simulator::create(cfg, std::make_shared<sim::World>(std::move(world).value()));
+  const auto shared_world = std::make_shared<sim::World>(std::move(world).value());
+  auto created = sim::Simulator::create(cfg, shared_world);
   if (!created) {
     ROS_FATAL("ardrone_sim: %s", created.error().c_str());
     return 1;
@@ -151,6 +154,42 @@ int main(int argc, char** argv) {
   ros::Publisher frame_pub = nh.advertise<ardrone_nav::SimFrame>("sim/camera_frames", 30);
   ros::Publisher status_pub = nh.advertise<ardrone_nav::SimStatus>("sim/status", 1);
   tf2_ros::TransformBroadcaster tf;
+  // The room for rviz (latched, once): every surface as two triangles in its material's mean colour, so that a
+  // map the tracker builds can be judged against the walls and furniture it was built from.
+  ros::Publisher world_pub = nh.advertise<visualization_msgs::MarkerArray>("sim/world", 1, true);
+  {
+    visualization_msgs::Marker m;
+    m.header.stamp = stampOf(0.0);
+    m.header.frame_id = opt.map_frame;
+    m.ns = "world";
+    m.type = visualization_msgs::Marker::TRIANGLE_LIST;
+    m.action = visualization_msgs::Marker::ADD;
+    m.pose.orientation.w = 1.0;
+    m.scale.x = m.scale.y = m.scale.z = 1.0;
+    m.color.a = 1.0f;
+    for (const sim::Surface& surface : shared_world->surfaces()) {
+      const cv::Mat& image = shared_world->materials()[static_cast<std::size_t>(surface.material)].image;
+      const cv::Scalar mean = image.empty() ? cv::Scalar(128, 128, 128) : cv::mean(image);
+      std_msgs::ColorRGBA colour;
+      colour.b = static_cast<float>(mean[0] / 255.0);
+      colour.g = static_cast<float>(mean[1] / 255.0);
+      colour.r = static_cast<float>(mean[2] / 255.0);
+      colour.a = surface.name == "floor" ? 0.5f : 0.35f;  // see-through: the map points behind stay visible
+      const Eigen::Vector3d c[4] = {surface.corner, surface.corner + surface.u, surface.corner + surface.u + surface.v,
+                                    surface.corner + surface.v};
+      for (int k : {0, 1, 2, 0, 2, 3}) {
+        geometry_msgs::Point p;
+        p.x = c[k].x();
+        p.y = c[k].y();
+        p.z = c[k].z();
+        m.points.push_back(p);
+        m.colors.push_back(colour);
+      }
+    }
+    visualization_msgs::MarkerArray world_markers;
+    world_markers.markers.push_back(m);
+    world_pub.publish(world_markers);
+  }
 
   simulator->setFrameObserver([&](const sim::SimFrameRecord& rec) {
     ardrone_nav::SimFrame msg;  // published from the render thread: roscpp publishers are thread-safe

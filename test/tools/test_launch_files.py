@@ -62,19 +62,20 @@ class RoslaunchCheck(unittest.TestCase):
 
 
 class SimLaunch(unittest.TestCase):
-    def test_simulator_and_the_three_nodelets_in_one_manager_on_sim_time(self):
+    def test_simulator_and_the_four_nodelets_in_one_manager_on_sim_time(self):
         c = load("sim.launch")
         n = nodes(c)
-        self.assertEqual(set(n), {"ardrone_sim", "ardrone_manager", "ardrone_driver", "state_estimator",
+        self.assertEqual(set(n), {"ardrone_sim", "ardrone_manager", "ardrone_driver", "tracker", "state_estimator",
                                   "ardrone_autopilot"})
         self.assertEqual((n["ardrone_sim"].package, n["ardrone_sim"].type), ("ardrone_nav", "ardrone_sim"))
         self.assertEqual(n["ardrone_manager"].args, "manager")
         types = nodelet_types()
         for name, nodelet in (("ardrone_driver", "ardrone_nav/Driver"), ("state_estimator", "ardrone_nav/StateEstimator"),
-                              ("ardrone_autopilot", "ardrone_nav/Autopilot")):
+                              ("ardrone_autopilot", "ardrone_nav/Autopilot"), ("tracker", "ardrone_nav/Tracker")):
             self.assertEqual(n[name].args.split(), ["load", nodelet, "ardrone_manager"], name)
             self.assertIn(nodelet, types)
-            self.assertTrue(n[name].required, name)
+            if name != "tracker":  # a tracker that fails leaves the navdata-only stack flying
+                self.assertTrue(n[name].required, name)
         self.assertTrue(n["ardrone_sim"].required)
         p = params(c)
         self.assertIs(p["/use_sim_time"], True)
@@ -83,10 +84,19 @@ class SimLaunch(unittest.TestCase):
             self.assertEqual(p["/ardrone_driver/" + port], p["/ardrone_sim/" + port], port)
         self.assertTrue(os.path.isfile(p["/ardrone_sim/world"]))
         self.assertTrue(os.path.isdir(p["/ardrone_autopilot/plan_directory"]))
-        # Headless: no rviz, and no video rendered for nobody.
+        # The tracker runs, so video is rendered and streamed, with the real camera's effects.
+        self.assertIs(p["/ardrone_sim/video"], True)
+        self.assertIs(p["/ardrone_driver/enable_video"], True)
+        self.assertIs(p["/ardrone_sim/rolling_shutter"], True)
+        self.assertIs(p["/ardrone_sim/motion_blur"], True)
+        self.assertEqual(p["/tracker/init_mode"], "explicit")
+        self.assertNotIn("/ardrone_sim/trajectory_file", p)  # the simulator's own default
+        # Navdata only: no tracker, and no video rendered for nobody.
+        c = load("sim.launch", "tracker:=false")
+        self.assertNotIn("tracker", nodes(c))
+        p = params(c)
         self.assertIs(p["/ardrone_sim/video"], False)
         self.assertIs(p["/ardrone_driver/enable_video"], False)
-        self.assertNotIn("/ardrone_sim/trajectory_file", p)  # the simulator's own default
 
     def test_arguments_reach_the_simulator_and_the_stack(self):
         empty = os.path.join(SOURCE, "worlds", "empty.yaml")
@@ -131,7 +141,7 @@ class SimLaunch(unittest.TestCase):
         displays = {d["Class"]: d for d in manager["Displays"]}
         topics = {d.get("Topic") or d.get("Marker Topic") or d.get("Image Topic") for d in manager["Displays"]}
         for topic in ("/estimator/path", "/estimator/odometry_only_path", "/sim/ground_truth", "/autopilot/target",
-                      "/ardrone/image_raw"):
+                      "/tracker/debug_image", "/tracker/map_points", "/tracker/keyframes", "/sim/world"):
             self.assertIn(topic, topics)
         self.assertIn("rviz/TF", displays)
 
@@ -140,7 +150,7 @@ class ArdroneLaunch(unittest.TestCase):
     def test_the_stack_against_a_real_drone_on_wall_time(self):
         c = load("ardrone.launch")
         n = nodes(c)
-        self.assertEqual(set(n), {"ardrone_manager", "ardrone_driver", "state_estimator", "ardrone_autopilot"})
+        self.assertEqual(set(n), {"ardrone_manager", "ardrone_driver", "tracker", "state_estimator", "ardrone_autopilot"})
         p = params(c)
         self.assertIs(p["/use_sim_time"], False)
         self.assertEqual(p["/ardrone_driver/drone_ip"], "192.168.1.1")

@@ -59,6 +59,12 @@ class EstimatorParameterError : public std::runtime_error {
  */
 EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh);
 
+class ParameterReader;
+/// The front camera's mount, body <- camera optical frame (metric): ~camera_x, _y, _z (m) and ~camera_roll, _pitch,
+/// _yaw (rad), by default the AR.Drone 2.0's (ardroneFrontCameraMount). The StateEstimator and the Tracker read it
+/// with the same names, so that one setting serves both.
+Eigen::Isometry3d readCameraMount(ParameterReader& p);
+
 /// The dynamic_reconfigure values of `options` (the server's initial configuration).
 StateEstimatorConfig configFromOptions(const core::estimation::EstimatorOptions& options);
 /// `options` with the dynamic_reconfigure values applied.

@@ -375,6 +375,24 @@ Executor::StepResult Executor::stepFlyTo(Active& a, const ExecutorInput& in, std
   return StepResult::Running;
 }
 
+Executor::StepResult Executor::secondKeyframe(Active& a, const ExecutorInput& in, const std::string& where,
+                                              const std::string& when, std::vector<PlanEvent>& events) {
+  if (in.tracker_state == TrackerState::Initializing) {
+    pending_actions_.push_back(ActionType::TrackerFinishInit);
+    a.phase = kWaitGood;
+    a.phase_start = in.now;
+    return StepResult::Running;
+  }
+  return retryInit(a, in,
+                   in.tracker_state == TrackerState::Unknown
+                       ? "no tracker/state from the tracker after the first keyframe" +
+                             (where.empty() ? std::string() : " " + where) +
+                             " (is it running, and does it get images?)"
+                       : std::string("the tracker is ") + toString(in.tracker_state) + " instead of initializing " +
+                             when,
+                   events);
+}
+
 Executor::StepResult Executor::retryInit(Active& a, const ExecutorInput& in, const std::string& why,
                                          std::vector<PlanEvent>& events) {
   ++a.attempts;
@@ -452,19 +470,7 @@ Executor::StepResult Executor::stepInit(Active& a, const ExecutorInput& in, std:
         // alternates from here: the next attempt climbs, as tum_ardrone's first one does.
         a.ground_first = false;
         a.up = false;
-        if (in.tracker_state == TrackerState::Initializing) {
-          pending_actions_.push_back(ActionType::TrackerFinishInit);
-          a.phase = kWaitGood;
-          a.phase_start = in.now;
-        } else {
-          return retryInit(a, in,
-                           in.tracker_state == TrackerState::Unknown
-                               ? std::string("no tracker/state from the tracker after the first keyframe on the "
-                                             "ground (is it running, and does it get images?)")
-                               : std::string("the tracker is ") + toString(in.tracker_state) +
-                                     " instead of initializing after the takeoff",
-                           events);
-        }
+        return secondKeyframe(a, in, "on the ground", "after the takeoff", events);
       } else if (t >= rise_s && up) {
         a.phase = kWaitFirst;
         a.phase_start = in.now;
@@ -494,19 +500,9 @@ Executor::StepResult Executor::stepInit(Active& a, const ExecutorInput& in, std:
         guidance_.direct.linear_z = (a.up ? options_.init_climb_gaz : -options_.init_descend_gaz) * speed;
       } else if (t < move_s + wait_s) {
         setFirmwareHover();
-      } else if (in.tracker_state == TrackerState::Initializing) {
-        setFirmwareHover();
-        pending_actions_.push_back(ActionType::TrackerFinishInit);
-        a.phase = kWaitGood;
-        a.phase_start = in.now;
       } else {
-        return retryInit(a, in,
-                         in.tracker_state == TrackerState::Unknown
-                             ? std::string("no tracker/state from the tracker after the first keyframe (is it "
-                                           "running, and does it get images?)")
-                             : std::string("the tracker is ") + toString(in.tracker_state) +
-                                   " instead of initializing after the first keyframe",
-                         events);
+        setFirmwareHover();
+        return secondKeyframe(a, in, "", "after the first keyframe", events);
       }
       return StepResult::Running;
     case kWaitGood:

@@ -192,6 +192,10 @@ class Executor {
   StepResult stepFlyTo(Active& a, const ExecutorInput& in, std::vector<PlanEvent>& events);
   StepResult stepInit(Active& a, const ExecutorInput& in, std::vector<PlanEvent>& events);
   StepResult retryInit(Active& a, const ExecutorInput& in, const std::string& why, std::vector<PlanEvent>& events);
+  /// autoInit's second keyframe: tracker/finish_init when the tracker is initialising, else a retry saying why
+  /// (the first keyframe was taken `where`; the tracker is in another state `when`).
+  StepResult secondKeyframe(Active& a, const ExecutorInput& in, const std::string& where, const std::string& when,
+                            std::vector<PlanEvent>& events);
   void expandMacros(Active& a, const DroneState& state) const;
   void setHold(const Pose4& target);
   void setFirmwareHover();
