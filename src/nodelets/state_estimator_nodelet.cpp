@@ -2,6 +2,7 @@
 // readEstimatorParameters() validates the parameters, the callbacks hand each input to the core under one lock
 // (the manager may run them on several threads), and one timer publishes. Topics, services, parameters:
 // docs/estimator.md.
+#include <cmath>
 #include <memory>
 #include <mutex>
 
@@ -29,6 +30,7 @@
 #include "ardrone_nav/TrackerState.h"
 #include "ardrone_nav/core/protocol/navdata.h"
 #include "ardrone_nav/ros/estimator_ros.h"
+#include "ardrone_nav/ros/tracker_ros.h"
 
 namespace ardrone_nav {
 
@@ -134,15 +136,10 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
     tracker_sub_ = nh.subscribe<TrackerState>("tracker/state", 5, [this](const TrackerState::ConstPtr& m) {
       Lock lock(mutex_);
       estimator_->setTrackerStatus(toTrackerStatus(m->state), m->header.stamp.toSec());
-      if (!m->map_origin_stamp.isZero()) {
-        Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
-        const auto& o = m->map_origin;
-        origin.translation() = Eigen::Vector3d(o.position.x, o.position.y, o.position.z);
-        const Eigen::Quaterniond q(o.orientation.w, o.orientation.x, o.orientation.y, o.orientation.z);
-        if (std::abs(q.norm() - 1.0) < 0.1) {
-          origin.linear() = q.normalized().toRotationMatrix();
-          estimator_->setMapOrigin(m->map_origin_stamp.toSec(), origin);
-        }
+      const auto& q = m->map_origin.orientation;
+      const double norm = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+      if (!m->map_origin_stamp.isZero() && std::abs(norm - 1.0) < 0.1) {
+        estimator_->setMapOrigin(m->map_origin_stamp.toSec(), isometryOf(m->map_origin));
       }
     });
     link_sub_ = nh.subscribe<LinkStatus>("ardrone/link_status", 1, [this](const LinkStatus::ConstPtr& m) {

@@ -42,15 +42,6 @@ namespace {
 constexpr std::uint32_t kNavdataBootstrapBit = static_cast<std::uint32_t>(core::NavdataState::NavdataBootstrap);
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
-Eigen::Isometry3d poseOf(const geometry_msgs::Pose& p) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
-  T.linear() = Eigen::Quaterniond(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z)
-                   .normalized()
-                   .toRotationMatrix();
-  return T;
-}
-
 // A map file's path: relative ones under ROS_HOME (~/.ros by default), like rosbag's and roslaunch's files.
 std::string mapPath(const std::string& given) {
   if (given.empty() || given.front() == '/') return given;
@@ -141,7 +132,7 @@ class TrackerNodelet : public nodelet::Nodelet {
     // estimator/odometry, not estimator/predicted: the filter at its measurements, not ~140 ms ahead.
     odometry_sub_ = nh.subscribe<nav_msgs::Odometry>("estimator/odometry", 20, [this](const nav_msgs::Odometry::ConstPtr& m) {
       Lock lock(inputs_mutex_);
-      inputs_.odometry.add(m->header.stamp.toSec(), poseOf(m->pose.pose));
+      inputs_.odometry.add(m->header.stamp.toSec(), isometryOf(m->pose.pose));
     });
     filter_sub_ = nh.subscribe<FilterState>("estimator/state", 5, [this](const FilterState::ConstPtr& m) {
       Lock lock(inputs_mutex_);
@@ -388,15 +379,7 @@ class TrackerNodelet : public nodelet::Nodelet {
       // The first keyframe (the fixed one, never culled) is the map's origin.
       const trk::KeyFrameView& first = map->keyframes.front();
       state->map_origin_stamp = ros::Time(std::max(0.0, first.frame->time()));
-      const Eigen::Isometry3d origin = first.camera_from_world.inverse();
-      const Eigen::Quaterniond q(origin.linear());
-      state->map_origin.position.x = origin.translation().x();
-      state->map_origin.position.y = origin.translation().y();
-      state->map_origin.position.z = origin.translation().z();
-      state->map_origin.orientation.x = q.x();
-      state->map_origin.orientation.y = q.y();
-      state->map_origin.orientation.z = q.z();
-      state->map_origin.orientation.w = q.w();
+      state->map_origin = poseMessage(first.camera_from_world.inverse());
     } else {
       state->map_origin.orientation.w = 1.0;
     }
@@ -405,7 +388,7 @@ class TrackerNodelet : public nodelet::Nodelet {
       cv_bridge::CvImage debug(image->header, sensor_msgs::image_encodings::BGR8, drawDebugImage(grey->image, r));
       debug_pub_.publish(debug.toImageMsg());
     }
-    publishMap(tracker, placement, image->header.stamp);
+    publishMap(*map, placement, image->header.stamp);
     if (r.map_created) {
       NODELET_INFO("Tracker: map made from the frames at %.3f and %.3f s: %d points", r.map_first_time,
                    r.map_second_time, r.map_points);
@@ -430,27 +413,26 @@ class TrackerNodelet : public nodelet::Nodelet {
 
   // The map at map_rate when it changed (or its placement did): in the metric map frame once the estimator has
   // placed it, and in the SLAM frame.
-  void publishMap(trk::Tracker& tracker, const trk::SlamPlacement& placement, const ros::Time& stamp) {
+  void publishMap(const trk::MapSnapshot& map, const trk::SlamPlacement& placement, const ros::Time& stamp) {
     const ros::WallTime now = ros::WallTime::now();
     if ((now - last_map_publication_).toSec() < 1.0 / params_.map_rate) return;
-    const std::shared_ptr<const trk::MapSnapshot> map = tracker.map();
     const bool moved = placement.placed != last_placement_.placed || placement.scale != last_placement_.scale ||
                        placement.yaw != last_placement_.yaw || placement.translation != last_placement_.translation;
-    if (map->version == last_map_version_ && !moved) return;
+    if (map.version == last_map_version_ && !moved) return;
     last_map_publication_ = now;
-    last_map_version_ = map->version;
+    last_map_version_ = map.version;
     last_placement_ = placement;
     if (cloud_slam_pub_.getNumSubscribers() > 0) {
       auto cloud = boost::make_shared<sensor_msgs::PointCloud2>();
-      toPointCloud(*map, nullptr, stamp, params_.slam_frame, *cloud);
+      toPointCloud(map, nullptr, stamp, params_.slam_frame, *cloud);
       cloud_slam_pub_.publish(cloud);
     }
     if (!placement.placed) return;
     auto cloud = boost::make_shared<sensor_msgs::PointCloud2>();
-    toPointCloud(*map, &placement, stamp, params_.map_frame, *cloud);
+    toPointCloud(map, &placement, stamp, params_.map_frame, *cloud);
     cloud_pub_.publish(cloud);
     auto markers = boost::make_shared<visualization_msgs::MarkerArray>();
-    toKeyframeMarkers(*map, placement, stamp, params_.map_frame, *markers);
+    toKeyframeMarkers(map, placement, stamp, params_.map_frame, *markers);
     keyframes_pub_.publish(markers);
   }
 

@@ -117,19 +117,33 @@ trk::TrackerConfig applyConfig(const TrackerConfig& r, trk::TrackerConfig c) {
   return c;
 }
 
+geometry_msgs::Pose poseMessage(const Eigen::Isometry3d& T) {
+  geometry_msgs::Pose out;
+  const Eigen::Quaterniond q(T.linear());
+  out.position.x = T.translation().x();
+  out.position.y = T.translation().y();
+  out.position.z = T.translation().z();
+  out.orientation.x = q.x();
+  out.orientation.y = q.y();
+  out.orientation.z = q.z();
+  out.orientation.w = q.w();
+  return out;
+}
+
+Eigen::Isometry3d isometryOf(const geometry_msgs::Pose& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  T.linear() = Eigen::Quaterniond(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z)
+                   .normalized()
+                   .toRotationMatrix();
+  return T;
+}
+
 void toPoseMessage(const trk::TrackResult& r, const ros::Time& stamp, const std::string& slam_frame,
                    geometry_msgs::PoseWithCovarianceStamped& out) {
   out.header.stamp = stamp;
   out.header.frame_id = slam_frame;
-  const Eigen::Vector3d p = r.world_from_camera.translation();
-  const Eigen::Quaterniond q(r.world_from_camera.linear());
-  out.pose.pose.position.x = p.x();
-  out.pose.pose.position.y = p.y();
-  out.pose.pose.position.z = p.z();
-  out.pose.pose.orientation.x = q.x();
-  out.pose.pose.orientation.y = q.y();
-  out.pose.pose.orientation.z = q.z();
-  out.pose.pose.orientation.w = q.w();
+  out.pose.pose = poseMessage(r.world_from_camera);
   for (int i = 0; i < 6; ++i) {
     for (int j = 0; j < 6; ++j) out.pose.covariance[6 * i + j] = r.covariance(i, j);
   }

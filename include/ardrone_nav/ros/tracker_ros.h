@@ -45,6 +45,10 @@ core::tracking::CameraParameters cameraFromInfo(const sensor_msgs::CameraInfo& i
 TrackerConfig configFromThresholds(const core::tracking::TrackerConfig& c);
 core::tracking::TrackerConfig applyConfig(const TrackerConfig& config, core::tracking::TrackerConfig c);
 
+/// geometry_msgs/Pose <-> Eigen (the quaternion normalised on the way in).
+geometry_msgs::Pose poseMessage(const Eigen::Isometry3d& T);
+Eigen::Isometry3d isometryOf(const geometry_msgs::Pose& p);
+
 /// tracker/pose: the camera in the SLAM frame (the covariance's position part in SLAM units squared).
 void toPoseMessage(const core::tracking::TrackResult& r, const ros::Time& stamp, const std::string& slam_frame,
                    geometry_msgs::PoseWithCovarianceStamped& out);
