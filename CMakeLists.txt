@@ -250,6 +250,12 @@ if(CATKIN_ENABLE_TESTING)
            COMMAND ${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_launch_files.py
                    --source-dir ${PROJECT_SOURCE_DIR})
 
+  # rviz with the shipped config under Xvfb while the simulator flies on vision: the screenshot holds the map and
+  # the three paths (and is kept as test_results/rviz_screenshot.png).
+  add_test(NAME rviz_screenshot
+           COMMAND ${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_rviz_screenshot.py
+                   --out ${CMAKE_BINARY_DIR}/test_results/rviz_screenshot.png)
+
   # flightplan_check on every plan in flightplans/ (all valid) and on broken plans (every error, exit status 1).
   add_test(NAME flightplan_check
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_flightplan_check.py

@@ -26,6 +26,7 @@
 #include "ardrone_nav/LoadPlan.h"
 #include "ardrone_nav/Navdata.h"
 #include "ardrone_nav/TrackerState.h"
+#include "ardrone_nav/core/plan/parser.h"
 #include "ardrone_nav/ros/autopilot_ros.h"
 
 namespace ardrone_nav {
@@ -37,6 +38,7 @@ class AutopilotNodelet : public nodelet::Nodelet {
     control_timer_.stop();
     status_timer_.stop();
     for (ros::Subscriber* s : {&state_sub_, &navdata_sub_, &link_sub_, &tracker_sub_}) s->shutdown();
+    plan_timer_.stop();
     for (ros::ServiceServer& s : services_) s.shutdown();
     worker_.reset();
   }
@@ -63,14 +65,29 @@ class AutopilotNodelet : public nodelet::Nodelet {
       autopilot_ = std::make_unique<core::Autopilot>(params_.core, worker_.get());
     }
     if (!params_.plan.empty()) {
-      core::Reply r;
-      {
-        Lock lock(mutex_);
-        r = autopilot_->loadPlanFile(params_.plan, false, ros::Time::now().toSec());
+      // A plan with autoInit needs the tracker's services, and the launch file loads the tracker into the manager
+      // at the same time as this nodelet: its services may not exist yet. Such a plan is checked now (a bad plan
+      // still fails the load) and loaded as soon as the ServiceWorker sees the tracker (planLoadTick).
+      const core::PlanResult parsed = core::parsePlanFile(autopilot_->planPath(params_.plan));
+      bool wants_tracker = false;
+      if (parsed) {
+        for (const core::Command& c : parsed.value().commands) wants_tracker = wants_tracker || core::needsTracker(c.type);
       }
-      if (!r.success) {
-        NODELET_FATAL("~plan %s: %s", params_.plan.c_str(), r.message.c_str());
-        throw std::runtime_error("~plan is not a valid plan");
+      if (parsed && wants_tracker && !worker_->trackerAvailable()) {
+        plan_wait_deadline_ = ros::WallTime::now() + ros::WallDuration(kPlanTrackerWait);
+        plan_timer_ = nh.createWallTimer(ros::WallDuration(0.2), [this](const ros::WallTimerEvent&) { planLoadTick(); });
+        NODELET_INFO("~plan %s needs the visual tracker: loaded once its services exist (up to %.0f s)",
+                     params_.plan.c_str(), kPlanTrackerWait);
+      } else {
+        core::Reply r;
+        {
+          Lock lock(mutex_);
+          r = autopilot_->loadPlanFile(params_.plan, false, ros::Time::now().toSec());
+        }
+        if (!r.success) {
+          NODELET_FATAL("~plan %s: %s", params_.plan.c_str(), r.message.c_str());
+          throw std::runtime_error("~plan is not a valid plan");
+        }
       }
     }
 
@@ -178,6 +195,23 @@ class AutopilotNodelet : public nodelet::Nodelet {
 
   ros::NodeHandle& nh() { return getNodeHandle(); }
 
+  /// The deferred ~plan: loaded when the tracker's services exist, refused (logged, no plan) after kPlanTrackerWait.
+  void planLoadTick() {
+    const bool available = worker_->trackerAvailable();
+    if (!available && ros::WallTime::now() < plan_wait_deadline_) return;
+    plan_timer_.stop();
+    core::Reply r;
+    {
+      Lock lock(mutex_);
+      r = autopilot_->loadPlanFile(params_.plan, false, ros::Time::now().toSec());
+    }
+    if (r.success) {
+      NODELET_INFO("~plan %s loaded: %s", params_.plan.c_str(), r.message.c_str());
+    } else {
+      NODELET_ERROR("~plan %s not loaded after %.0f s: %s", params_.plan.c_str(), kPlanTrackerWait, r.message.c_str());
+    }
+  }
+
   void tick() {
     core::AutopilotOutput out;
     {
@@ -238,6 +272,9 @@ class AutopilotNodelet : public nodelet::Nodelet {
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<AutopilotConfig>> reconfigure_;
   ros::Timer control_timer_, status_timer_;
+  static constexpr double kPlanTrackerWait = 30.0;  ///< s (wall) a ~plan with autoInit waits for the tracker
+  ros::WallTimer plan_timer_;
+  ros::WallTime plan_wait_deadline_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
   AutopilotStatus last_status_;  // the latest autopilot/status, for the diagnostics (status timer only)
 };

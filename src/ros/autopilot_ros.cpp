@@ -214,10 +214,10 @@ std::vector<visualization_msgs::Marker> targetMarkers(const core::AutopilotStatu
     m.pose.position.z = s.target.z;
     m.pose.orientation.w = std::cos(s.target.yaw / 2.0);
     m.pose.orientation.z = std::sin(s.target.yaw / 2.0);
-    // Green once reached, orange on the way.
-    m.color.r = s.reached ? 0.1f : 1.0f;
-    m.color.g = s.reached ? 0.9f : 0.55f;
-    m.color.b = 0.1f;
+    // White once reached, orange on the way: colours none of the paths in rviz/ardrone_nav.rviz has.
+    m.color.r = s.reached ? 0.95f : 1.0f;
+    m.color.g = s.reached ? 0.95f : 0.55f;
+    m.color.b = s.reached ? 0.95f : 0.1f;
   }
   markers[0].type = visualization_msgs::Marker::ARROW;  // the target heading
   markers[0].scale.x = 0.4;

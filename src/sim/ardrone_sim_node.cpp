@@ -14,6 +14,7 @@
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
 #include <ros/package.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
@@ -151,10 +152,18 @@ int main(int argc, char** argv) {
 
   ros::Publisher clock_pub = opt.publish_clock ? nh.advertise<rosgraph_msgs::Clock>("/clock", 10) : ros::Publisher();
   ros::Publisher truth_pub = nh.advertise<nav_msgs::Odometry>("sim/ground_truth", 10);
+  // Where the drone truly went, for rviz beside estimator/path and estimator/odometry_only_path: a pose every
+  // 0.1 s of simulated time (the newest 10 min), published twice a second.
+  ros::Publisher truth_path_pub = nh.advertise<nav_msgs::Path>("sim/ground_truth_path", 1);
+  nav_msgs::Path truth_path;
+  truth_path.header.frame_id = opt.map_frame;
+  constexpr double kTruthPathPeriod = 0.1, kTruthPathPublishPeriod = 0.5;
+  constexpr std::size_t kTruthPathLength = 6000;
+  double next_truth_path = 0.0, next_truth_path_publish = 0.0;
   ros::Publisher frame_pub = nh.advertise<ardrone_nav::SimFrame>("sim/camera_frames", 30);
   ros::Publisher status_pub = nh.advertise<ardrone_nav::SimStatus>("sim/status", 1);
   tf2_ros::TransformBroadcaster tf;
-  // The room for rviz (latched, once): every surface as two triangles in its material's mean colour, so that a
+  // The room for rviz (latched, once): every surface but the ceiling as two triangles in its material's mean colour, so that a
   // map the tracker builds can be judged against the walls and furniture it was built from.
   ros::Publisher world_pub = nh.advertise<visualization_msgs::MarkerArray>("sim/world", 1, true);
   {
@@ -168,6 +177,7 @@ int main(int argc, char** argv) {
     m.scale.x = m.scale.y = m.scale.z = 1.0;
     m.color.a = 1.0f;
     for (const sim::Surface& surface : shared_world->surfaces()) {
+      if (surface.name == "ceiling") continue;  // rviz looks from above: a ceiling would veil the map and the paths
       const cv::Mat& image = shared_world->materials()[static_cast<std::size_t>(surface.material)].image;
       const cv::Scalar mean = image.empty() ? cv::Scalar(128, 128, 128) : cv::mean(image);
       std_msgs::ColorRGBA colour;
@@ -298,6 +308,22 @@ int main(int argc, char** argv) {
       trajectory << stamp.toSec() << ' ' << truth.position.x() << ' ' << truth.position.y() << ' '
                  << truth.position.z() << ' ' << truth.orientation.x() << ' ' << truth.orientation.y() << ' '
                  << truth.orientation.z() << ' ' << truth.orientation.w() << '\n';
+    }
+    if (t + 1e-9 >= next_truth_path) {
+      next_truth_path += kTruthPathPeriod;
+      geometry_msgs::PoseStamped p;
+      p.header.stamp = stamp;
+      p.header.frame_id = opt.map_frame;
+      p.pose = toPose(truth.position, truth.orientation);
+      truth_path.poses.push_back(p);
+      if (truth_path.poses.size() > kTruthPathLength) truth_path.poses.erase(truth_path.poses.begin());
+    }
+    if (t + 1e-9 >= next_truth_path_publish) {
+      next_truth_path_publish += kTruthPathPublishPeriod;
+      if (truth_path_pub.getNumSubscribers() > 0) {
+        truth_path.header.stamp = stamp;
+        truth_path_pub.publish(truth_path);
+      }
     }
     const double lag = pacer.waitFor(t);
     const bool behind = lag > 0.1 || pacer.achievedFactor() < 0.9 * opt.real_time_factor;

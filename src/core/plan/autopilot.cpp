@@ -164,10 +164,14 @@ Reply Autopilot::loadPlanText(const std::string& text, bool append, double now) 
   return submit(parsePlan(text, po), !append, now);
 }
 
-Reply Autopilot::loadPlanFile(const std::string& path, bool append, double now) {
+std::string Autopilot::planPath(const std::string& path) const {
   std::filesystem::path p(path);
   if (p.is_relative() && !options_.plan_directory.empty()) p = std::filesystem::path(options_.plan_directory) / p;
-  return submit(parsePlanFile(p.lexically_normal().string()), !append, now);
+  return p.lexically_normal().string();
+}
+
+Reply Autopilot::loadPlanFile(const std::string& path, bool append, double now) {
+  return submit(parsePlanFile(planPath(path)), !append, now);
 }
 
 Reply Autopilot::gotoMap(const Pose4& target, bool append, double now) {

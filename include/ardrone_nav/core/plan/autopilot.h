@@ -110,6 +110,8 @@ class Autopilot {
   Reply loadPlanText(const std::string& text, bool append, double now);
   /// A plan file, relative to plan_directory unless absolute.
   Reply loadPlanFile(const std::string& path, bool append, double now);
+  /// The file loadPlanFile(path) reads.
+  std::string planPath(const std::string& path) const;
   /// A target in `map` (m, rad); `append` false: the queue is dropped and the drone flies there next.
   Reply gotoMap(const Pose4& target, bool append, double now);
   Reply start(double now);
