@@ -57,6 +57,8 @@ uint64 clock_resets             # confirmed clock jumps: the filter restarted
 uint64 commands_received
 uint64 commands_invalid         # non-finite or |u| > 1.01
 uint64 commands_too_old
+time last_visual_capture        # the capture stamp of the newest visual pose fused (0: none yet)
+time last_visual_fused          # the ROS time it was fused here: from there, the next estimator/predicted carries it
 uint64 visual_received
 uint64 visual_fused
 uint64 visual_invalid
@@ -67,6 +69,7 @@ uint64 visual_gated             # Mahalanobis (chi-square) gate
 uint64 visual_attitude_rejected # roll/pitch inconsistent with the filter's
 uint64 visual_warming_up
 uint64 visual_resyncs
+uint64 visual_reacquisitions    # positions fused after a tracking loss of more than ~reacquire_gap
 uint64 map_resets
 uint64 altitude_jumps           # sonar steps re-baselined (floor edges)
 uint64 yaw_jumps

@@ -131,7 +131,12 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
     pose_sub_ = nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
         "tracker/pose", 5, [this](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& m) {
           Lock lock(mutex_);
+          const std::uint64_t fused = estimator_->counters().visual_fused;
           estimator_->addVisualPose(toVisualPose(*m));
+          if (estimator_->counters().visual_fused > fused) {  // for the capture-to-command latency (FilterState)
+            last_visual_capture_ = m->header.stamp;
+            last_visual_fused_ = ros::Time::now();
+          }
         });
     tracker_sub_ = nh.subscribe<TrackerState>("tracker/state", 5, [this](const TrackerState::ConstPtr& m) {
       Lock lock(mutex_);
@@ -227,6 +232,8 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
         state = boost::make_shared<FilterState>();
         toFilterState(*estimator_, params_.map_frame, *state);
         state->navdata_stale = navdata_stale;
+        state->last_visual_capture = last_visual_capture_;
+        state->last_visual_fused = last_visual_fused_;
         odometry = boost::make_shared<nav_msgs::Odometry>();
         toOdometry(estimate, params_.map_frame, params_.base_frame, *odometry);
         core::DeadReckoningOutput dr;
@@ -339,6 +346,7 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
   bool diagnostics_due_ = false;  // the stale flag changed: publish the diagnostics with the next state
   std::uint64_t tick_ = 0;  // only the timer's thread touches it
   int state_every_ = 1, path_every_ = 1;
+  ros::Time last_visual_capture_, last_visual_fused_;  // the newest visual pose fused: its stamp, when
   nav_msgs::Path path_, odometry_path_;
   ros::WallTime last_warning_;
   std::uint64_t warned_too_old_ = 0, warned_invalid_ = 0, warned_jumps_ = 0;

@@ -96,6 +96,7 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   v.good_frames_before_fusion = p.integer("good_frames_before_fusion", v.good_frames_before_fusion, 1, 1000);
   v.active_timeout = p.number("vision_active_timeout", v.active_timeout, 0.01, 10.0);
   v.resync_after_rejections = p.integer("resync_after_rejections", v.resync_after_rejections, 1, 100000);
+  v.reacquire_gap = p.number("reacquire_gap", v.reacquire_gap, 0.05, 60.0);
   v.initial_scale = p.number("initial_scale", v.initial_scale, 0.0, 1000.0);
   v.anchor_at_map_origin = p.boolean("anchor_at_map_origin", v.anchor_at_map_origin);
   v.anchor_history = p.number("anchor_history", v.anchor_history, 1.0, 3600.0);
@@ -383,6 +384,7 @@ void toFilterState(const est::StateEstimator& estimator, const std::string& map_
   out.commands_too_old = c.commands_too_old;
   out.visual_received = c.visual_received;
   out.visual_fused = c.visual_fused;
+  out.visual_reacquisitions = c.visual_reacquisitions;
   out.visual_invalid = c.visual_invalid;
   out.visual_too_old = c.visual_too_old;
   out.visual_not_tracking = c.visual_not_tracking;

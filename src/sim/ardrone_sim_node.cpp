@@ -22,6 +22,7 @@
 #include <opencv2/core.hpp>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "ardrone_nav/CoverCamera.h"
 #include "ardrone_nav/SimFrame.h"
 #include "ardrone_nav/SimLinkConfig.h"
 #include "ardrone_nav/SimStatus.h"
@@ -255,6 +256,28 @@ int main(int argc, char** argv) {
     ROS_INFO("ardrone_sim: link now navdata %.0f ms, commands %.0f ms, video %.0f ms, %zu outages",
              p.navdata_delay * 1e3, p.command_delay * 1e3, p.video_delay * 1e3, p.outages.size());
   });
+
+  // A covered camera on demand (tracking loss for tests, issue 13's faults): dark frames for a while.
+  ros::ServiceServer cover_srv = nh.advertiseService<ardrone_nav::CoverCamera::Request, ardrone_nav::CoverCamera::Response>(
+      "sim/cover_camera", [&](ardrone_nav::CoverCamera::Request& req, ardrone_nav::CoverCamera::Response& res) {
+        if (!std::isfinite(req.duration) || req.duration < 0.0 || req.duration > 600.0) {
+          res.success = false;
+          res.message = "duration " + std::to_string(req.duration) + " s is not in 0..600 s: nothing changed";
+          return true;
+        }
+        const double now = simulator->time();
+        simulator->coverCamerasUntil(req.duration > 0.0 ? now + req.duration : -1.0);
+        res.success = true;
+        char text[128];
+        if (req.duration > 0.0) {
+          std::snprintf(text, sizeof text, "cameras covered from %.3f s to %.3f s (sim time)", now, now + req.duration);
+        } else {
+          std::snprintf(text, sizeof text, "cameras uncovered at %.3f s (sim time)", now);
+        }
+        res.message = text;
+        ROS_INFO("ardrone_sim: %s", text);
+        return true;
+      });
 
   std::ofstream trajectory(opt.trajectory_file);
   if (!trajectory) {

@@ -65,6 +65,7 @@ std::string EstimatorOptions::validate() const {
         "visual.good_frames_before_fusion must be in [1, 1000]");
   check(in(visual.active_timeout, 0.01, 10.0), "visual.active_timeout must be in [0.01, 10] s");
   check(visual.resync_after_rejections >= 1, "visual.resync_after_rejections must be >= 1");
+  check(std::isfinite(visual.reacquire_gap) && visual.reacquire_gap > 0.0, "visual.reacquire_gap must be > 0 s");
   check(in(visual.initial_scale, 0.0, 1e3), "visual.initial_scale must be in [0, 1000] (0: unknown)");
   check(in(visual.initial_scale_relative_sigma, 0.0, 10.0), "visual.initial_scale_relative_sigma must be in [0, 10]");
   check(visual.climb_scale_poses >= 1, "visual.climb_scale_poses must be at least 1");
@@ -157,6 +158,7 @@ void StateEstimator::reset() {
   pending_pair_ = PendingPair{};
   have_accepted_pose_ = false;
   fixpoint_locked_ = false;
+  lost_since_fused_ = false;
   dr_state_ = DeadReckoningState{};
   odometry_ = DeadReckoningOutput{};
   have_odometry_ = false;
@@ -298,6 +300,7 @@ InputResult StateEstimator::addVisualPose(const VisualPose& p) {
   e.sequence = sequence_++;
   e.visual = p;
   e.visual.orientation.normalize();
+  e.after_tracking_loss = lost_since_fused_;
   const InputResult r = insert(std::move(e));
   if (r == InputResult::TooOld) ++counters_.visual_too_old;
   return r;
@@ -305,6 +308,7 @@ InputResult StateEstimator::addVisualPose(const VisualPose& p) {
 
 void StateEstimator::setTrackerStatus(TrackerStatus status, double stamp) {
   const bool tracking = status == TrackerStatus::Good || status == TrackerStatus::Dodgy;
+  if (status == TrackerStatus::Lost) lost_since_fused_ = true;
   if (status == TrackerStatus::Initializing && tracker_was_tracking_) {
     // A new map: its frame and scale have nothing to do with the old one's.
     transform_.clear();
@@ -404,7 +408,7 @@ void StateEstimator::processFrom(std::deque<Event>::iterator first, const Event*
     if (it->kind == Event::Kind::Navdata) {
       applyNavdata(core, it->navdata, is_fresh);
     } else {
-      applyVisual(core, it->visual, is_fresh);
+      applyVisual(core, it->visual, it->after_tracking_loss, is_fresh);
     }
     if (!finiteCore(core.x, core.P)) {
       // Never let a non-finite value in: undo this event (keep the time moving).
@@ -639,7 +643,8 @@ bool selectedUpdate(StateVector& x, StateMatrix& P, const int (&sel)[M], const E
 
 }  // namespace
 
-StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, const VisualPose& p, bool fresh) {
+StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, const VisualPose& p,
+                                                          bool after_tracking_loss, bool fresh) {
   const VisualOptions& vo = options_.visual;
   const NoiseOptions& no = options_.noise;
   Eigen::Isometry3d slam_from_camera = Eigen::Isometry3d::Identity();
@@ -725,12 +730,19 @@ StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, cons
                                                         : vo.initial_scale_relative_sigma * transform_.scale();
     const Eigen::Vector3d lever = transform_.directionToWorld(camera - scale_anchor_) * sigma_lambda;
     R.topLeftCorner<3, 3>() += lever * lever.transpose();
-    if (position_unknown_ && fresh) {
-      // The map was just anchored at its origin: the filter's position holds the navdata drift since, which
-      // nothing observed; it is this far off, and its covariance must say so, or the gate would refuse the map.
+    // After a tracking loss the filter holds the navdata drift of the gap; decided by what the event carries and
+    // the filter's own state, so that a replay of this event decides the same. (Poses gated for a while without a
+    // loss are not re-acquired: that is a map that moved, the resync's case.)
+    const bool reacquiring = after_tracking_loss && std::isfinite(core.last_visual_position) &&
+                             core.time - core.last_visual_position > vo.reacquire_gap;
+    if ((position_unknown_ && fresh) || reacquiring) {
+      // The map was just anchored at its origin, or vision is back after a gap: the filter's position holds the
+      // navdata drift since, which nothing observed; it is this far off, and its covariance must say so, or the
+      // gate would refuse the map.
       const Eigen::Vector3d d = nu.head<3>();
       core.P.block<3, 3>(kX, kX) += d * d.transpose() + 0.05 * 0.05 * Eigen::Matrix3d::Identity();
       position_unknown_ = false;
+      if (reacquiring && fresh) ++counters_.visual_reacquisitions;
     }
     fused = selectedUpdate<6>(core.x, core.P, sel, nu, R, gate6_, &d2);
   } else {
@@ -760,6 +772,7 @@ StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, cons
   core.reject_streak = 0;
   core.x[kYaw] = wrapAngle(core.x[kYaw]);
   if (with_position) core.last_visual_position = core.time;
+  if (with_position && fresh) lost_since_fused_ = false;
   if (fresh) buildScalePair(core, slam_from_camera, true);
   return outcome(VisualOutcome::Fused);
 }

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <opencv2/core.hpp>
+
 namespace ardrone_nav {
 namespace core {
 namespace sim {
@@ -322,6 +324,16 @@ void Simulator::renderLoop() {
     const Eigen::Isometry3d world_from_body = Eigen::Translation3d(req.truth.position) * req.truth.orientation;
     const auto trajectory = CameraRenderer::trajectoryFromTruth(req.truth, cam.bodyFromCamera());
     cam.renderGrey(trajectory, req.capture_time, image);
+    if (req.capture_time < covered_until_.load()) {
+      // Covered: no scene, only a little light through the fingers and the sensor's own noise.
+      image.setTo(cv::Scalar(6));
+      cv::Mat noise(image.size(), CV_16SC1);
+      cv::RNG rng(config_.seed * 1000003u + static_cast<std::uint64_t>(req.capture_time * 1e6));  // reproducible
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, 2.0);
+      image.convertTo(image, CV_16SC1);
+      image += noise;
+      image.convertTo(image, CV_8UC1);  // saturates at 0
+    }
     bytes.clear();  // encodeToPave appends
     auto header = encoder->encodeToPave(image, req.timestamp_ms, writer, bytes);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

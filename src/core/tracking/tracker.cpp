@@ -284,20 +284,27 @@ TrackResult Tracker::trackFrame(const std::shared_ptr<const Frame>& frame, const
   }
 
   bool force_coarse = just_relocalised_ || state_ == TrackingState::Dodgy;
-  if (state_ == TrackingState::Lost) {
-    const auto t0 = Clock::now();
-    const RelocalisationResult reloc = relocaliser_.relocalise(*frame, *map);
-    result.timings.relocalise = msSince(t0);
-    if (!reloc.ok) {
-      result.state = TrackingState::Lost;
-      return result;
-    }
-    prior = reloc.camera_from_world;
-    velocity_.setZero();
-    force_coarse = true;
-  }
   const bool was_lost = state_ == TrackingState::Lost;
-  const bool ok = trackMap(*frame, *map, prior, force_coarse, result);
+  bool ok = false;
+  if (was_lost) {
+    // The caller's pose first (in flight the filter's, which flew on navdata while the view was lost): the drone
+    // may have moved away from every keyframe meanwhile, where the relocaliser (which takes a keyframe's position)
+    // cannot find it, while the prior is off by the navdata drift alone, within the coarse stage's reach.
+    if (input.has_prior) ok = trackMap(*frame, *map, prior, true, result);
+    if (!ok) {
+      const auto t0 = Clock::now();
+      const RelocalisationResult reloc = relocaliser_.relocalise(*frame, *map);
+      result.timings.relocalise = msSince(t0);
+      if (!reloc.ok) {
+        result.state = TrackingState::Lost;
+        return result;
+      }
+      prior = reloc.camera_from_world;
+      velocity_.setZero();
+      force_coarse = true;
+    }
+  }
+  if (!ok) ok = trackMap(*frame, *map, prior, force_coarse, result);
   just_relocalised_ = false;
   if (!ok) {
     ++lost_streak_;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <vector>
@@ -280,6 +281,61 @@ TEST(StateEstimator, TrackerLostMeansNavdataOnly) {
   EXPECT_EQ(est.counters().map_resets, 1u);
   EXPECT_FALSE(est.slamToWorld().oriented());
   EXPECT_FALSE(est.scale().valid);
+}
+
+// A tracking loss with drift: while the tracker is LOST the navdata velocity is biased (0.15 m/s), the filter
+// drifts ~0.4 m, and its covariance says far less (it trusts the velocity). When the tracker is back, the first pose
+// re-acquires (the gap's drift enters the covariance): the estimate is back on the truth within a second, and the
+// map is not resynchronised onto the drifted filter. Without re-acquisition (reacquire_gap beyond the flight) the
+// same poses are gated until the resync moves the map instead: what it buys.
+TEST(StateEstimator, AfterTrackingLossTheFirstPosesReacquireInsteadOfResyncing) {
+  const auto fly = [](double reacquire_gap, double* error_after, double* drift) {
+    EstimatorOptions o = testOptions();
+    o.visual.reacquire_gap = reacquire_gap;
+    SyntheticFlightOptions fo;
+    fo.duration = 12.0;
+    o.visual.initial_scale = fo.slam_scale;
+    const std::vector<SyntheticInput> stream = syntheticFlight(fo, o.model);
+    StateEstimator est(o);
+    est.setTrackerStatus(TrackerStatus::Good, 0.0);
+    constexpr double kLost = 5.0, kBack = 8.0;
+    bool lost = false, back = false;
+    *error_after = NAN;
+    for (const SyntheticInput& in : stream) {
+      if (!lost && in.stamp >= kLost) {
+        est.setTrackerStatus(TrackerStatus::Lost, in.stamp);
+        lost = true;
+      }
+      if (!back && in.stamp >= kBack) {
+        *drift = (est.estimate().x.head<3>() - in.truth.head<3>()).norm();
+        est.setTrackerStatus(TrackerStatus::Good, in.stamp);
+        back = true;
+      }
+      SyntheticInput v = in;
+      if (in.kind == SyntheticInput::Kind::Visual && lost && !back) continue;  // nothing seen while lost
+      if (in.kind == SyntheticInput::Kind::Navdata && lost && !back) v.navdata.vx += 0.15;
+      feed(est, v);
+      if (back && std::isnan(*error_after) && in.stamp >= kBack + 1.0) {
+        *error_after = (est.estimate().x.head<3>() - in.truth.head<3>()).norm();
+      }
+    }
+    return est.counters();
+  };
+  double error_after = 0.0, drift = 0.0;
+  const EstimatorCounters with = fly(1.0, &error_after, &drift);
+  EXPECT_GT(drift, 0.3) << "the loss must drift for the test to mean anything";
+  EXPECT_EQ(with.visual_reacquisitions, 1u);
+  EXPECT_EQ(with.visual_resyncs, 0u);
+  EXPECT_LT(error_after, 0.05) << "1 s after the tracker is back (drift " << drift << " m)";
+
+  double error_without = 0.0, drift_without = 0.0;
+  const EstimatorCounters without = fly(1e6, &error_without, &drift_without);
+  EXPECT_EQ(without.visual_reacquisitions, 0u);
+  EXPECT_GE(without.visual_gated, 20u) << "the drifted filter gates the tracker's true poses";
+  EXPECT_GT(error_without, 2.0 * error_after);
+  std::printf("drift while lost %.3f m; 1 s after: %.3f m re-acquired, %.3f m without (%lu gated, %lu resyncs)\n",
+              drift, error_after, error_without, static_cast<unsigned long>(without.visual_gated),
+              static_cast<unsigned long>(without.visual_resyncs));
 }
 
 // Navdata alone: the yaw offset is removed by the baseline, the altitude follows the sonar and survives a

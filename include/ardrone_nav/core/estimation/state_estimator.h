@@ -127,6 +127,12 @@ struct VisualOptions {
   /// After this many consecutive gate rejections (a map that jumped) the SLAM->world transform is re-aligned to
   /// the filter (the scale kept), counted as a resync.
   int resync_after_rejections = 30;
+  /// s without a fused visual position, the tracker LOST in between, after which the next one re-acquires: the
+  /// navdata drift of the gap (which
+  /// the filter's covariance understates, as it trusts the optical-flow velocity) is added to the position's
+  /// covariance as the innovation itself, so that the tracker's pose after a loss and relocalisation is taken
+  /// instead of being gated into a resync. Counted as visual_reacquisitions.
+  double reacquire_gap = 1.0;
   /// m per SLAM unit before any scale pair; 0: unknown, visual positions are not fused until the first pair.
   double initial_scale = 0.0;
   /// Anchor the SLAM frame at the map's first keyframe (setMapOrigin): its yaw and place come from the filter's
@@ -227,6 +233,7 @@ struct EstimatorCounters {
   std::uint64_t visual_not_tracking = 0;    ///< arrived while the tracker was lost or initialising
   std::uint64_t visual_not_initialized = 0; ///< arrived before any navdata
   std::uint64_t visual_gated = 0;           ///< Mahalanobis gate
+  std::uint64_t visual_reacquisitions = 0;  ///< positions fused after a gap of reacquire_gap (tracking loss)
   std::uint64_t visual_attitude_rejected = 0;  ///< roll/pitch inconsistent with the filter
   std::uint64_t visual_warming_up = 0;      ///< consistent, but fewer than good_frames_before_fusion in a row
   std::uint64_t visual_resyncs = 0;
@@ -343,6 +350,7 @@ class StateEstimator {
     std::uint64_t sequence = 0;
     NavdataMeasurement navdata;
     VisualPose visual;
+    bool after_tracking_loss = false;  // visual: the tracker was LOST since the last fused position
     FilterCore after;
   };
   struct Command {
@@ -383,7 +391,7 @@ class StateEstimator {
   void predictTo(FilterCore& core, double t) const;
   void integrate(FilterCore& core, const ControlInput& u, double dt) const;
   void applyNavdata(FilterCore& core, const NavdataMeasurement& m, bool fresh);
-  VisualOutcome applyVisual(FilterCore& core, const VisualPose& p, bool fresh);
+  VisualOutcome applyVisual(FilterCore& core, const VisualPose& p, bool after_tracking_loss, bool fresh);
   bool scalarUpdate(FilterCore& core, const int* idx, const double* h, int n, double innovation, double variance) const;
   void capVariances(StateMatrix& P) const;
   void recordOdometry(const NavdataMeasurement& m, double time);
@@ -399,6 +407,7 @@ class StateEstimator {
 
   EstimatorOptions options_;
   double gate6_ = 0.0, gate3_ = 0.0;  // chi-square thresholds for 6 and 3 components
+  bool lost_since_fused_ = false;     // the tracker said LOST since the last fused visual position
   DelaysInUse delays_;
   double round_trip_ = -1.0;
 

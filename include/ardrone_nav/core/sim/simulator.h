@@ -135,6 +135,10 @@ class Simulator {
   void setFrameObserver(std::function<void(const SimFrameRecord&)> observer);
   /// Keep the rendered image in SimFrameRecord (tests compare decoded frames with it).
   void keepImages(bool keep) { keep_images_ = keep; }
+  /// A hand over the lenses: frames captured before simulated time `until` are dark (grey 6, the sensor's noise),
+  /// as a covered camera gives them; a time in the past uncovers. Tracking loss on demand, for tests.
+  void coverCamerasUntil(double until) { covered_until_.store(until); }
+  double camerasCoveredUntil() const { return covered_until_.load(); }
 
   /// Stops the video threads (also done by the destructor).
   void shutdown();
@@ -205,6 +209,7 @@ class Simulator {
   std::atomic<bool> client_connected_{false};
   std::atomic<bool> idr_requested_{false};
   std::atomic<bool> keep_images_{false};
+  std::atomic<double> covered_until_{-1.0};
   std::mutex observer_mutex_;
   std::function<void(const SimFrameRecord&)> observer_;
   mutable std::mutex stats_mutex_;
