@@ -321,8 +321,8 @@ TEST(VisualMissionSim, TheDefaultVisualMissionAgainstGroundTruth) {
 // kRecoveredError of the truth within kRecoveryTime (issue 11), with no resynchronisation of the SLAM transform.
 TEST(VisualMissionSim, BackOnTheTruthAfterTrackingLossAndRelocalisation) {
   constexpr double kCoverTime = 4.0;        // s of simulated time
-  // Issue 11's goal is 0.10 m within 3 s. In five runs (2026-12-25) the error 3 s after the relocalisation was
-  // 0.046-0.100 m (the residual is the map's and the scale's error 1.5 m from where the map was made, not the
+  // Issue 11's goal is 0.10 m within 3 s. In three runs (2026-12-25) the error 3 s after the relocalisation was
+  // 0.041-0.100 m (the residual is the map's and the scale's error 1.5 m from where the map was made, not the
   // filter's: it is the same before the loss there); asserted is 0.15 m, the goal is printed beside it.
   constexpr double kRecoveredGoal = 0.10;   // m
   constexpr double kRecoveredError = 0.15;  // m
