@@ -140,7 +140,8 @@ class SimLaunch(unittest.TestCase):
         self.assertEqual(manager["Global Options"]["Fixed Frame"], "map")
         displays = {d["Class"]: d for d in manager["Displays"]}
         topics = {d.get("Topic") or d.get("Marker Topic") or d.get("Image Topic") for d in manager["Displays"]}
-        for topic in ("/estimator/path", "/estimator/odometry_only_path", "/sim/ground_truth", "/autopilot/target",
+        for topic in ("/estimator/path", "/estimator/odometry_only_path", "/sim/ground_truth", "/sim/ground_truth_path",
+                      "/autopilot/target",
                       "/tracker/debug_image", "/tracker/map_points", "/tracker/keyframes", "/sim/world"):
             self.assertIn(topic, topics)
         self.assertIn("rviz/TF", displays)
