@@ -203,6 +203,40 @@ TEST(AutopilotConfigDefaults, AreTheCoreDefaults) {
   EXPECT_NEAR(back.yaw_kp_per_deg, 0.05, 1e-12);
 }
 
+// The launch file's second autopilot (namespace deferred) was given visual_hover.plan, which starts with autoInit,
+// while no tracker runs: the nodelets of a launch file load at once, so the tracker's services may come later. It
+// stays up with an empty queue, and loads the plan (its 10 commands) once they exist.
+TEST(DeferredPlan, APlanWithAutoInitWaitsForTheTrackersServices) {
+  ros::NodeHandle nh;
+  std::mutex mutex;
+  AutopilotStatus::ConstPtr last;
+  ros::Subscriber sub = nh.subscribe<AutopilotStatus>(
+      "deferred/autopilot/status", 5, boost::function<void(const AutopilotStatus::ConstPtr&)>(
+                                          [&](const AutopilotStatus::ConstPtr& m) {
+                                            std::lock_guard<std::mutex> lock(mutex);
+                                            last = m;
+                                          }));
+  const auto latest = [&] {
+    std::lock_guard<std::mutex> lock(mutex);
+    return last;
+  };
+  ASSERT_TRUE(waitFor([&] { return latest() != nullptr; }, 10.0)) << "the deferred autopilot is not up";
+  ros::WallDuration(1.5).sleep();  // more than its 1 s check for the tracker's services
+  EXPECT_EQ(latest()->queue_length, 0u) << "the plan was loaded with no tracker";
+
+  const auto serve = [&](const std::string& name) {
+    const boost::function<bool(std_srvs::Trigger::Request&, std_srvs::Trigger::Response&)> ok =
+        [](std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+          res.success = true;
+          return true;
+        };
+    return nh.advertiseService<std_srvs::Trigger::Request, std_srvs::Trigger::Response>(name, ok);
+  };
+  ros::ServiceServer a = serve("deferred/tracker/start_init"), b = serve("deferred/tracker/finish_init");
+  EXPECT_TRUE(waitFor([&] { return latest()->queue_length == 10u; }, 5.0))
+      << "queue " << latest()->queue_length << " after the tracker's services appeared";
+}
+
 TEST_F(AutopilotWiring, EveryServiceExists) {
   for (const char* s : {"autopilot/command", "autopilot/load_plan", "autopilot/goto", "autopilot/start",
                         "autopilot/stop", "autopilot/clear", "autopilot/takeoff", "autopilot/land",

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -117,23 +118,23 @@ std::size_t Frame::cornerCount() const {
 
 double shiTomasiScore(const cv::Mat& image, int x, int y, int half) {
   if (x - half - 1 < 0 || y - half - 1 < 0 || x + half + 1 >= image.cols || y + half + 1 >= image.rows) return 0.0;
-  double xx = 0, xy = 0, yy = 0;
+  // Integer sums, exact (|dx|, |dy| <= 255: a 7x7 window's sums stay below 2^22, any half up to 60 below 2^31),
+  // and vectorised by the compiler: the mapper scores every corner of a new keyframe.
+  std::int32_t sxx = 0, sxy = 0, syy = 0;
   for (int v = y - half; v <= y + half; ++v) {
     const std::uint8_t* row = image.ptr<std::uint8_t>(v);
     const std::uint8_t* up = image.ptr<std::uint8_t>(v - 1);
     const std::uint8_t* down = image.ptr<std::uint8_t>(v + 1);
     for (int u = x - half; u <= x + half; ++u) {
-      const double dx = double(row[u + 1]) - row[u - 1];
-      const double dy = double(down[u]) - up[u];
-      xx += dx * dx;
-      xy += dx * dy;
-      yy += dy * dy;
+      const std::int32_t dx = std::int32_t(row[u + 1]) - row[u - 1];
+      const std::int32_t dy = std::int32_t(down[u]) - up[u];
+      sxx += dx * dx;
+      sxy += dx * dy;
+      syy += dy * dy;
     }
   }
   const double n = double((2 * half + 1) * (2 * half + 1)) * 4.0;  // central differences are twice the gradient
-  xx /= n;
-  xy /= n;
-  yy /= n;
+  const double xx = sxx / n, xy = sxy / n, yy = syy / n;
   return 0.5 * (xx + yy - std::sqrt((xx - yy) * (xx - yy) + 4.0 * xy * xy));
 }
 
