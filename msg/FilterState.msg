@@ -26,7 +26,7 @@ uint32 scale_pairs_gated        # pairs outside the median gate
 bool scale_fixpoint_locked      # lockScaleFP: scale changes keep the locked map point fixed in map
 bool slam_oriented              # the yaw offset is known
 bool slam_placed                # scale and translation are known: visual positions are fused
-float64 slam_scale              # m per SLAM unit of the transform in use: the scale, or before it the climb's (0: none)
+float64 slam_scale              # m per SLAM unit in use: the climb's (sonar against the map) and the pairs' combined (0: none)
 float64 slam_yaw                # rad
 geometry_msgs/Vector3 slam_translation  # m
 bool slam_anchored              # oriented and placed at the map's first keyframe (its time's filter state)

@@ -102,6 +102,11 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   v.anchor_history = p.number("anchor_history", v.anchor_history, 1.0, 3600.0);
   v.climb_scale_min_height = p.number("climb_scale_min_height", v.climb_scale_min_height, 0.0, 100.0);
   v.climb_scale_poses = p.integer("climb_scale_poses", v.climb_scale_poses, 1, 1000);
+  v.climb_scale_refine = p.boolean("climb_scale_refine", v.climb_scale_refine);
+  v.climb_scale_sigma = p.number("climb_scale_sigma", v.climb_scale_sigma, 1e-4, 1.0);
+  v.pair_scale_bias = p.number("pair_scale_bias", v.pair_scale_bias, 0.0, 1.0);
+  v.climb_refine_max_disagreement =
+      p.number("climb_refine_max_disagreement", v.climb_refine_max_disagreement, 0.01, 10.0);
   v.initial_scale_relative_sigma = p.number("initial_scale_relative_sigma", v.initial_scale_relative_sigma, 0.0, 10.0);
   v.pair_interval = p.number("scale_pair_interval", v.pair_interval, 0.1, 30.0);
   v.pair_max_interval = p.number("scale_pair_max_interval", v.pair_max_interval, 0.1, 60.0);

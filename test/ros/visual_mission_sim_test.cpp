@@ -45,9 +45,10 @@ using ardrone_nav_test::waitFor;
 namespace {
 
 // Issue 11 asks for every waypoint within 0.10 m and the scale within 3 %. Over five runs of this test
-// (2026-12-25, the final configuration) the worst waypoint was 0.077-0.160 m (three runs with all seven within
-// 0.10 m; the outlier is the first corner, flown while the map is young) and the scale error -2.9 % to +3.8 % (three
-// within 3 %), the landing 0.011-0.075 m. The spread comes from the stack's timing against the simulator (the same
+// (2026-12-25, with the pairs' scale alone) the worst waypoint was 0.077-0.160 m (the outlier the first corner,
+// flown while the map is young) and the scale error -2.9 % to +3.8 %, the landing 0.011-0.075 m. With the climb's
+// refined scale combined with the pairs' (docs/estimator.md, "Anchoring"), two runs: worst waypoint 0.091 and
+// 0.078 m (all seven within 0.10 m), scale +0.47 % and +0.62 %, landing 0.012 and 0.031 m. The spread comes from the stack's timing against the simulator (the same
 // seed). What is asserted is what every run met with a margin, so that the test fails on a regression (navdata
 // alone is 0.5-1.2 m off here), not on the spread; the issue's goals are printed beside it (docs/autopilot.md,
 // "The visual closed loop").
@@ -102,8 +103,11 @@ class Topics {
     }));
     subs_.push_back(nh.subscribe<FilterState>("estimator/state", 5, [this](const auto& m) {
       std::lock_guard<std::mutex> l(mutex_);
-      if (m->scale_valid && (scales_.empty() || scales_.back().second != m->scale)) {
-        scales_.emplace_back(m->header.stamp.toSec(), m->scale);
+      // The scale in use, at most once a second unless it moves by more than 0.5 % (the climb refines it per pose).
+      if (m->slam_placed && m->slam_scale > 0.0 &&
+          (scales_.empty() || m->header.stamp.toSec() - scales_.back().first >= 1.0 ||
+           std::fabs(m->slam_scale / scales_.back().second - 1.0) > 0.005)) {
+        scales_.emplace_back(m->header.stamp.toSec(), m->slam_scale);
       }
       filter_ = m;
     }));
@@ -293,8 +297,8 @@ TEST(VisualMissionSim, TheDefaultVisualMissionAgainstGroundTruth) {
   ASSERT_GT(slam.size(), 100u) << "too few tracker poses matched to true camera poses";
   const double true_scale = sim3Scale(slam, world);
   const FilterState::ConstPtr f = g_topics->with([](Topics& t) { return t.filter_; });
-  ASSERT_TRUE(f && f->scale_valid) << "no scale estimated";
-  const double scale_error = (f->scale - true_scale) / true_scale;
+  ASSERT_TRUE(f && f->slam_placed && f->slam_scale > 0.0) << "no scale estimated";
+  const double scale_error = (f->slam_scale - true_scale) / true_scale;  // the scale in use
   EXPECT_LE(std::fabs(scale_error), kScaleTolerance);
   EXPECT_EQ(f->visual_resyncs, 0u) << "the SLAM transform was resynchronised onto the filter";
   EXPECT_TRUE(f->slam_anchored) << "the SLAM frame was not anchored at the map's first keyframe";
@@ -309,7 +313,7 @@ TEST(VisualMissionSim, TheDefaultVisualMissionAgainstGroundTruth) {
               "within 4.9 cm); landing %.3f m from the takeoff point (seed: <= 15 cm); scale %.4f, true %.4f, error "
               "%+.2f %% (goal 3 %%: %s; seed: +-1.7 %%); %lu visual poses fused, %lu resyncs; the map's origin "
               "anchored at the filter's (%.3f, %.3f, %.3f)\n",
-              worst, std::sqrt(sum_sq / 7.0), within_goal, kWaypointGoal, landing, f->scale, true_scale,
+              worst, std::sqrt(sum_sq / 7.0), within_goal, kWaypointGoal, landing, f->slam_scale, true_scale,
               100.0 * scale_error, std::fabs(scale_error) <= kScaleGoal ? "met" : "missed",
               static_cast<unsigned long>(f->visual_fused), static_cast<unsigned long>(f->visual_resyncs),
               f->map_origin_position.x, f->map_origin_position.y, f->map_origin_position.z);

@@ -66,6 +66,9 @@ std::string EstimatorOptions::validate() const {
   check(in(visual.active_timeout, 0.01, 10.0), "visual.active_timeout must be in [0.01, 10] s");
   check(visual.resync_after_rejections >= 1, "visual.resync_after_rejections must be >= 1");
   check(std::isfinite(visual.reacquire_gap) && visual.reacquire_gap > 0.0, "visual.reacquire_gap must be > 0 s");
+  check(std::isfinite(visual.climb_scale_sigma) && visual.climb_scale_sigma > 0.0,
+        "visual.climb_scale_sigma must be > 0");
+  check(std::isfinite(visual.pair_scale_bias) && visual.pair_scale_bias >= 0.0, "visual.pair_scale_bias must be >= 0");
   check(in(visual.initial_scale, 0.0, 1e3), "visual.initial_scale must be in [0, 1000] (0: unknown)");
   check(in(visual.initial_scale_relative_sigma, 0.0, 10.0), "visual.initial_scale_relative_sigma must be in [0, 10]");
   check(visual.climb_scale_poses >= 1, "visual.climb_scale_poses must be at least 1");
@@ -159,6 +162,7 @@ void StateEstimator::reset() {
   have_accepted_pose_ = false;
   fixpoint_locked_ = false;
   lost_since_fused_ = false;
+  placed_by_climb_ = false;
   dr_state_ = DeadReckoningState{};
   odometry_ = DeadReckoningOutput{};
   have_odometry_ = false;
@@ -321,6 +325,7 @@ void StateEstimator::setTrackerStatus(TrackerStatus status, double stamp) {
     anchored_ = false;
     origin_valid_ = false;  // the new map's origin comes with its first tracked frame
     climb_ratios_.clear();
+    placed_by_climb_ = false;
     ++counters_.map_resets;
   }
   if (tracking) tracker_was_tracking_ = true;
@@ -706,10 +711,20 @@ StateEstimator::VisualOutcome StateEstimator::applyVisual(FilterCore& core, cons
       // Not kept as a scale pair: measured on the young map, it can differ by up to ~10 % from what the map's
       // later adjustments make of it (the first keyframes with a wider baseline); the pairs take over from it.
     }
+    const bool from_the_climb = known > 0.0 && !scale_.estimate().valid && !(vo.initial_scale > 0.0);
     if (known > 0.0 && !placeAtMapOrigin(known)) {
       transform_.placeBody(known, slam_from_camera, options_.body_from_camera, core.x.head<3>());
       scale_anchor_ = camera;
+    } else if (from_the_climb) {
+      placed_by_climb_ = true;  // anchored at the origin by the climb: refined below until the pairs take over
+      // The sums start with the placement's poses (climb_scale_poses of them at about this height), so that the
+      // first refinement does not jump to one pose's ratio.
+      const double dz = camera.z() - origin_pose_.translation().z();
+      climb_zz_ = vo.climb_scale_poses * dz * dz;
+      climb_hz_ = known * climb_zz_;
     }
+  } else if (fresh && placed_by_climb_ && vo.climb_scale_refine && anchored_ && !fixpoint_locked_) {
+    refineClimbScale(slam_from_camera, core);
   }
   const BodyPose body = transform_.bodyPose(slam_from_camera, options_.body_from_camera);
 
@@ -864,7 +879,7 @@ void StateEstimator::completePendingPair(double now) {
     scale_anchor_ = fixpoint_locked_ ? fixpoint_
                     : anchored_      ? origin_pose_.translation()
                                      : pending_pair_.slam_from_camera.translation();
-    transform_.rescale(e.scale, scale_anchor_);
+    transform_.rescale(scaleInUse(), scale_anchor_);
   }
 }
 
@@ -898,6 +913,42 @@ double StateEstimator::scaleFromTheClimb(const Eigen::Isometry3d& slam_from_came
   if (std::fabs(dz_world) < vo.climb_scale_min_height || dz_slam * dz_world <= 0.0) return 0.0;
   const double scale = dz_world / dz_slam;
   return std::isfinite(scale) && scale > 1e-3 && scale < 1e3 ? scale : 0.0;
+}
+
+void StateEstimator::refineClimbScale(const Eigen::Isometry3d& slam_from_camera, const FilterCore& core) {
+  const VisualOptions& vo = options_.visual;
+  // The sonar's height (the dead reckoning's altitude), not the filter's: once the map is placed the filter's height
+  // holds the visual heights that this very scale makes.
+  DeadReckoningOutput now;
+  if (!odometryAt(core.time, now)) return;
+  const Eigen::Vector3d lever = options_.body_from_camera.translation();
+  const double lever_z = (rotationFromRollPitchYaw(core.x[kRoll], core.x[kPitch], core.x[kYaw]) * lever).z();
+  if (std::fabs(now.z - core.x[kZ]) > vo.climb_refine_max_disagreement) return;  // furniture under the sonar
+  const double dh = (now.z + lever_z) - (origin_world_.z() + lever.z());
+  const double dz = slam_from_camera.translation().z() - origin_pose_.translation().z();
+  if (std::fabs(dh) < vo.climb_scale_min_height || dh * dz <= 0.0) return;
+  climb_hz_ += dh * dz;
+  climb_zz_ += dz * dz;
+  const double scale = scaleInUse();
+  if (!std::isfinite(scale) || scale <= 1e-3 || scale >= 1e3) return;
+  if (std::fabs(scale / transform_.scale() - 1.0) < 1e-4) return;
+  scale_anchor_ = origin_pose_.translation();
+  transform_.rescale(scale, scale_anchor_);
+  ++counters_.climb_scale_refinements;
+}
+
+double StateEstimator::scaleInUse() const {
+  const VisualOptions& vo = options_.visual;
+  const ScaleEstimate& pairs = scale_.estimate();
+  const bool have_pairs = pairs.valid && std::isfinite(pairs.scale) && pairs.scale > 0.0;
+  const double climb = placed_by_climb_ && climb_zz_ > 0.0 ? climb_hz_ / climb_zz_ : 0.0;
+  const bool have_climb = std::isfinite(climb) && climb > 0.0;
+  if (!have_climb) return have_pairs ? pairs.scale : 0.0;
+  if (!have_pairs) return climb;
+  const double var_climb = std::pow(vo.climb_scale_sigma * climb, 2);
+  const double sigma_pairs = pairs.sigma > 0.0 ? pairs.sigma : vo.initial_scale_relative_sigma * pairs.scale;
+  const double var_pairs = sigma_pairs * sigma_pairs + std::pow(vo.pair_scale_bias * pairs.scale, 2);
+  return (climb / var_climb + pairs.scale / var_pairs) / (1.0 / var_climb + 1.0 / var_pairs);
 }
 
 bool StateEstimator::metricDisplacement(double t0, double t1, double world_from_nav_yaw, Eigen::Vector3d& d,

@@ -147,6 +147,19 @@ struct VisualOptions {
   double climb_scale_min_height = 0.3;
   /// Poses whose climb ratios' median is that first scale (fresh poses, one per image: 15 is 0.5 s).
   int climb_scale_poses = 15;
+  /// Until the scale pairs give a scale, every later pose refines the climb's scale: the least-squares ratio of the
+  /// sonar's height change since the origin to the map's over all poses so far, so that the longest vertical
+  /// baseline counts most (the first 15 poses at 0.3 m are good to a few %, a hover at 1 m to ~1 %). Samples where
+  /// the sonar and the filter disagree by more than climb_refine_max_disagreement (furniture below) are left out.
+  bool climb_scale_refine = true;
+  double climb_refine_max_disagreement = 0.15;  ///< m
+  /// Relative accuracy of the refined climb's scale, and the per-flight scale error of the bottom camera's velocity
+  /// that every pair shares (which the pairs' own scatter cannot show: drone-figures.md, "a few %"; the simulator
+  /// draws 4 % per axis). The scale in use is the inverse-variance mean of the climb's and the pairs', the pairs'
+  /// variance being their published sigma squared plus this bias squared: one early pair does not overrule a climb
+  /// of 1 m, and many pairs still cannot beat the sonar by more than the flow's bias allows. ASSUMPTIONS.
+  double climb_scale_sigma = 0.015;
+  double pair_scale_bias = 0.03;
   /// sigma of initial_scale relative to it, until pairs give the scale's own accuracy.
   double initial_scale_relative_sigma = 0.1;
   double pair_interval = 2.0;       ///< s, a scale pair spans this ([tum] 2 s)
@@ -234,6 +247,7 @@ struct EstimatorCounters {
   std::uint64_t visual_not_initialized = 0; ///< arrived before any navdata
   std::uint64_t visual_gated = 0;           ///< Mahalanobis gate
   std::uint64_t visual_reacquisitions = 0;  ///< positions fused after a gap of reacquire_gap (tracking loss)
+  std::uint64_t climb_scale_refinements = 0;  ///< rescales by the climb's refinement (climb_scale_refine)
   std::uint64_t visual_attitude_rejected = 0;  ///< roll/pitch inconsistent with the filter
   std::uint64_t visual_warming_up = 0;      ///< consistent, but fewer than good_frames_before_fusion in a row
   std::uint64_t visual_resyncs = 0;
@@ -449,7 +463,14 @@ class StateEstimator {
   double scaleFromTheClimb(const Eigen::Isometry3d& slam_from_camera, const FilterCore& core) const;
   bool origin_valid_ = false, anchored_ = false;
   bool position_unknown_ = false;
-  std::vector<double> climb_ratios_;  // the climb's scale per pose until climb_scale_poses of them  // anchored just now: the next position update first widens the position's P
+  std::vector<double> climb_ratios_;  // the climb's scale per pose until climb_scale_poses of them
+  /// The refinement after a placement by the climb: sums of dh * dz and dz * dz (sonar against the map).
+  void refineClimbScale(const Eigen::Isometry3d& slam_from_camera, const FilterCore& core);
+  /// The scale to use: the pairs', the climb's, or their inverse-variance mean (climb_scale_sigma, pair_scale_bias);
+  /// 0 when neither is known.
+  double scaleInUse() const;
+  bool placed_by_climb_ = false;
+  double climb_hz_ = 0.0, climb_zz_ = 0.0;
   double origin_time_ = 0.0;  // measurement time (stamp - video delay)
   Eigen::Isometry3d origin_pose_ = Eigen::Isometry3d::Identity();
   Eigen::Vector3d origin_world_ = Eigen::Vector3d::Zero();
