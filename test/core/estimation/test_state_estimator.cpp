@@ -619,6 +619,63 @@ TEST(StateEstimator, ExtremeValidInputStaysFinite) {
 
 // The map's origin (its first keyframe) anchors the SLAM frame where the filter was then: the navdata drift of the
 // seconds before the map is made does not enter the placement, and the first scale comes from the climb since it.
+// The climb's refinement: with no scale pair in the flight (pairs need 20 s here), the placement's scale (15 poses
+// 0.3 m up) is refined by every later pose, the sonar's height change against the map's; with the refinement off it
+// stays what those first poses made it.
+TEST(StateEstimator, TheClimbsScaleIsRefinedByEveryLaterPose) {
+  SyntheticFlightOptions fo;
+  fo.duration = 12.0;
+  const double origin_time = 0.3, map_time = 2.0;
+  const auto run = [&](bool refine, double* at_placement, std::uint64_t* refinements) {
+    EstimatorOptions o = testOptions();
+    o.visual.climb_scale_refine = refine;
+    o.visual.pair_interval = 20.0;  // no pair completes: the climb alone scales the map
+    o.visual.pair_max_interval = 30.0;
+    o.dead_reckoning_history = 31.0;
+    EXPECT_EQ(o.validate(), "");  // an invalid set would fall back to the defaults
+    const std::vector<SyntheticInput> stream = syntheticFlight(fo, o.model);
+    StateEstimator est(o);
+    est.setTrackerStatus(TrackerStatus::Initializing, 0.0);
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+    bool have_origin = false;
+    for (const SyntheticInput& in : stream) {
+      SyntheticInput v = in;
+      if (in.kind == SyntheticInput::Kind::Navdata) v.navdata.altitude += 0.01 * std::sin(7.0 * in.stamp);  // sonar
+      if (in.kind == SyntheticInput::Kind::Visual) {
+        if (!have_origin && in.stamp >= origin_time) {
+          origin.linear() = in.visual.orientation.toRotationMatrix();
+          origin.translation() = in.visual.position;
+          have_origin = true;
+        }
+        if (in.stamp < map_time) continue;
+        est.setTrackerStatus(TrackerStatus::Good, in.stamp);
+        est.setMapOrigin(origin_time, origin);
+      }
+      feed(est, v);
+      if (*at_placement == 0.0 && est.slamToWorld().placed()) *at_placement = est.slamToWorld().scale();
+    }
+    EXPECT_FALSE(est.scale().valid) << "a pair completed: the test means the climb alone";
+    *refinements = est.counters().climb_scale_refinements;
+    return est.slamToWorld().scale();
+  };
+  double placed_on = 0.0, placed_off = 0.0;
+  std::uint64_t refinements_on = 0, refinements_off = 0;
+  const double refined = run(true, &placed_on, &refinements_on);
+  const double unrefined = run(false, &placed_off, &refinements_off);
+  const double truth = fo.slam_scale;
+  std::printf("the climb's scale: placed %.4f, refined %.4f (%lu rescales), unrefined %.4f; true %.4f\n", placed_on,
+              refined, static_cast<unsigned long>(refinements_on), unrefined, truth);
+  EXPECT_GT(refinements_on, 10u);
+  EXPECT_EQ(refinements_off, 0u);
+  EXPECT_DOUBLE_EQ(unrefined, placed_off);
+  // This synthetic flight's climb ratio is itself 2.3 % low (placed and refined alike: its vertical motion is a
+  // few steps of 0.3-0.6 m with the attitude changing under the camera's lever), so the refinement is checked for
+  // running and staying on it, not for beating it; in the simulator it took the hover's scale from -2.2 %..-2.8 %
+  // to -0.8 %..-1.5 % (docs/estimator.md, "Anchoring").
+  EXPECT_LT(std::fabs(refined / truth - 1.0), 0.03);
+  EXPECT_LT(std::fabs(refined / placed_on - 1.0), 0.01);
+}
+
 TEST(StateEstimator, TheMapIsAnchoredAtItsFirstKeyframeAndScaledByTheClimb) {
   SyntheticFlightOptions fo;
   fo.duration = 9.0;
