@@ -282,12 +282,7 @@ TEST(VisualMissionSim, TheDefaultVisualMissionAgainstGroundTruth) {
   g_topics->with([&](Topics& t) {
     for (const Sample& v : t.visual_) {
       if (t.map_made_ < 0.0 || v.t < t.map_made_) continue;
-      auto it = std::lower_bound(t.cameras_.begin(), t.cameras_.end(), v.t - 0.02,
-                                 [](const Sample& a, double x) { return a.t < x; });
-      const Sample* best = nullptr;
-      for (; it != t.cameras_.end() && it->t <= v.t + 0.02; ++it) {
-        if (!best || std::fabs(it->t - v.t) < std::fabs(best->t - v.t)) best = &*it;
-      }
+      const Sample* best = nearest(t.cameras_, v.t, 0.02);
       if (!best) continue;
       slam.emplace_back(v.x, v.y, v.z);
       world.emplace_back(best->x, best->y, best->z);
