@@ -28,6 +28,10 @@
   <arg name="command_loss" default="0.0"/>
   <arg name="outages" default=""/>
   <arg name="video_stalls" default=""/>
+  <!-- wind (world frame, m/s; gusts Gauss-Markov with tau 2 s, vertical 0.3 of this; docs/simulator.md) -->
+  <arg name="wind_x" default="0.0"/>
+  <arg name="wind_y" default="0.0"/>
+  <arg name="wind_gust_sigma" default="0.0"/>
   <!-- the drone's ports on 127.0.0.1 (several simulations side by side: other ports) -->
   <arg name="at_port" default="5556"/>
   <arg name="navdata_port" default="5554"/>
@@ -42,6 +46,11 @@
   <arg name="tracker" default="true"/>
   <arg name="tracker_init_mode" default="explicit"/>
   <arg name="tracker_prior" default="true"/>
+  <!-- the estimator's prediction model c1..c8: "" its defaults (tum_ardrone's), or a YAML of calibrate_model, e.g.
+       $(find ardrone_nav)/config/sim_model.yaml (fitted on this simulator, docs/calibration.md) -->
+  <arg name="model" default=""/>
+  <!-- false: the estimator fuses at arrival and predicts nothing ahead (a comparison, docs/experiments.md) -->
+  <arg name="delay_compensation" default="true"/>
   <arg name="video" default="$(eval arg('rviz') or arg('tracker'))"/>
   <!-- the front camera's effects (cfg of the simulator: docs/simulator.md) -->
   <arg name="rolling_shutter" default="true"/>
@@ -55,6 +64,8 @@
   <param name="ardrone_autopilot/rp_kd" value="0.6"/>
   <param name="state_estimator/visual_xy" value="0.02"/>
   <param name="state_estimator/visual_z" value="0.02"/>
+  <rosparam if="$(eval model != '')" command="load" file="$(arg model)" ns="state_estimator"/>
+  <param name="state_estimator/delay_compensation" value="$(arg delay_compensation)"/>
   <node pkg="ardrone_nav" type="ardrone_sim" name="ardrone_sim" output="screen" required="true">
     <param name="at_port" value="$(arg at_port)"/>
     <param name="navdata_port" value="$(arg navdata_port)"/>
@@ -79,6 +90,9 @@
     <param name="command_loss" value="$(arg command_loss)"/>
     <param name="outages" value="$(arg outages)"/>
     <param name="video_stalls" value="$(arg video_stalls)"/>
+    <param name="wind_x" value="$(arg wind_x)"/>
+    <param name="wind_y" value="$(arg wind_y)"/>
+    <param name="wind_gust_sigma" value="$(arg wind_gust_sigma)"/>
     <param if="$(eval trajectory_file != '')" name="trajectory_file" value="$(arg trajectory_file)"/>
   </node>
   <include file="$(find ardrone_nav)/launch/stack.launch">

@@ -120,7 +120,9 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
       if (m->ardrone_state & kNavdataBootstrapBit) return;
       Lock lock(mutex_);
       last_navdata_arrival_ = ros::Time::now();
-      estimator_->addNavdata(toMeasurement(*m));
+      est::NavdataMeasurement measurement = toMeasurement(*m);
+      if (!params_.delay_compensation) measurement.stamp = last_navdata_arrival_.toSec();
+      estimator_->addNavdata(measurement);
     });
     // cmd_vel has no stamp: it is stamped at arrival, which is when the driver takes it for its next PCMD.
     cmd_sub_ = nh.subscribe<geometry_msgs::Twist>("cmd_vel", 10, [this](const geometry_msgs::Twist::ConstPtr& m) {
@@ -132,7 +134,9 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
         "tracker/pose", 5, [this](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& m) {
           Lock lock(mutex_);
           const std::uint64_t fused = estimator_->counters().visual_fused;
-          estimator_->addVisualPose(toVisualPose(*m));
+          est::VisualPose pose = toVisualPose(*m);
+          if (!params_.delay_compensation) pose.stamp = ros::Time::now().toSec();
+          estimator_->addVisualPose(pose);
           if (estimator_->counters().visual_fused > fused) {  // for the capture-to-command latency (FilterState)
             last_visual_capture_ = m->header.stamp;
             last_visual_fused_ = ros::Time::now();
@@ -184,6 +188,10 @@ class StateEstimatorNodelet : public nodelet::Nodelet {
       diagnoseEstimator(last_state_.get(), stat);
     });
     timer_ = nh.createTimer(ros::Duration(1.0 / params_.publish_rate), [this](const ros::TimerEvent&) { publish(); });
+    if (!params_.delay_compensation) {
+      NODELET_WARN("StateEstimator: ~delay_compensation is off: measurements are fused at their arrival, nothing is "
+                   "predicted ahead (for comparison only)");
+    }
     NODELET_INFO("StateEstimator: c1..c8 = %.3g %.3g %.3g %.3g %.3g %.3g %.3g %.3g, delays navdata %.0f ms, video "
                  "%.0f ms, control %.0f ms%s", params_.core.model.c1, params_.core.model.c2, params_.core.model.c3,
                  params_.core.model.c4, params_.core.model.c5, params_.core.model.c6, params_.core.model.c7,

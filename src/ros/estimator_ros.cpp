@@ -149,6 +149,12 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   out.path_length = p.integer("path_length", out.path_length, 1, 1000000);
   out.warn_period = p.number("warn_period", out.warn_period, 0.1, 3600.0);
   out.navdata_timeout = p.number("navdata_timeout", out.navdata_timeout, 0.02, 10.0);
+  out.delay_compensation = p.boolean("delay_compensation", out.delay_compensation);
+  if (!out.delay_compensation) {
+    // Nothing is older than its arrival and nothing acts later than now: every delay 0, none adapted.
+    d.navdata = d.video = d.control = 0.0;
+    d.adapt_from_round_trip = false;
+  }
   for (const std::string* f : {&out.map_frame, &out.odom_frame, &out.base_frame, &out.camera_frame}) {
     if (f->empty()) p.fail("frames", "a frame id is empty");
   }

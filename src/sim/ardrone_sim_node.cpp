@@ -4,11 +4,13 @@
 // It speaks the real AR.Drone 2.0 protocol on ~address (UDP ~at_port and ~navdata_port, TCP ~video_port), so
 // the driver under test is the one that flies a real drone. Simulated time is published on /clock (with
 // ~publish_clock, the default; set /use_sim_time for the other nodes) at ~real_time_factor.
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 
 #include <boost/thread/recursive_mutex.hpp>
 #include <dynamic_reconfigure/server.h>
@@ -23,6 +25,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "ardrone_nav/CoverCamera.h"
+#include "ardrone_nav/Push.h"
 #include "ardrone_nav/SimFrame.h"
 #include "ardrone_nav/SimLinkConfig.h"
 #include "ardrone_nav/SimStatus.h"
@@ -141,6 +144,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::unique_ptr<sim::Simulator> simulator = std::move(created).value();
+  // The flight's optical-flow scale errors (drawn from the seed), for reports that judge a scale against them.
+  pnh.setParam("flow_scale_error_x", simulator->sensors().flowScaleError(0));
+  pnh.setParam("flow_scale_error_y", simulator->sensors().flowScaleError(1));
   ROS_INFO("ardrone_sim: AR.Drone 2.0 on %s (AT udp %u, navdata udp %u, video tcp %u), world %s, real-time factor %.2f",
            cfg.address.c_str(), simulator->atEndpoint().port, simulator->navdataEndpoint().port,
            simulator->videoEndpoint().port, opt.world_file.c_str(), opt.real_time_factor);
@@ -274,6 +280,34 @@ int main(int argc, char** argv) {
         } else {
           std::snprintf(text, sizeof text, "cameras uncovered at %.3f s (sim time)", now);
         }
+        res.message = text;
+        ROS_INFO("ardrone_sim: %s", text);
+        return true;
+      });
+
+  // A hand's push on demand (the seed's "displaced by hand" experiment, scripts/experiments).
+  ros::ServiceServer push_srv = nh.advertiseService<ardrone_nav::Push::Request, ardrone_nav::Push::Response>(
+      "sim/push", [&](ardrone_nav::Push::Request& req, ardrone_nav::Push::Response& res) {
+        res.success = false;
+        const std::pair<const char*, double> axes[] = {{"x", req.x}, {"y", req.y}, {"z", req.z}};
+        for (const auto& a : axes) {
+          if (!std::isfinite(a.second) || std::abs(a.second) > 5.0) {
+            res.message = std::string(a.first) + " " + std::to_string(a.second) + " m is not within ±5 m: nothing changed";
+            return true;
+          }
+        }
+        if (!std::isfinite(req.duration) || req.duration < 0.2 || req.duration > 10.0) {
+          res.message = "duration " + std::to_string(req.duration) + " s is not in 0.2..10 s: nothing changed";
+          return true;
+        }
+        const double now = simulator->time();
+        const Eigen::Vector3d d(req.x, req.y, req.z);
+        simulator->push(d, req.duration, now);
+        res.success = true;
+        char text[160];
+        std::snprintf(text, sizeof text, "push of (%.2f, %.2f, %.2f) m over %.2f s from %.3f s (sim time), peak %.2f N",
+                      d.x(), d.y(), d.z(), req.duration, now,
+                      sim::handPushForce(cfg.physics.mass, d, req.duration, 0.25 * req.duration).norm());
         res.message = text;
         ROS_INFO("ardrone_sim: %s", text);
         return true;

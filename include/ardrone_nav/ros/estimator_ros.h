@@ -42,6 +42,10 @@ struct EstimatorParameters {
   /// s without a navdata message after which estimator/predicted stops (the estimate would be a blind prediction
   /// from the commands): the autopilot's stale-state timeout then sends firmware hover.
   double navdata_timeout = 0.25;
+  /// false: no delay compensation, for comparison (scripts/experiments' link-delay experiment): every navdata
+  /// packet and visual pose is fused at its arrival here instead of its stamp, every delay is 0, and
+  /// estimator/predicted is the estimate at now, not predicted to when the next command acts.
+  bool delay_compensation = true;
 };
 
 /// The error of readEstimatorParameters(): what() lists every bad parameter, one per line.

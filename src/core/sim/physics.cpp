@@ -72,11 +72,12 @@ void DronePhysics::rest(double surface) {
   truth_.on_ground = true;
 }
 
-void DronePhysics::step(double dt, const ControlReference& reference, const WindSample& wind) {
+void DronePhysics::step(double dt, const ControlReference& reference, const WindSample& wind,
+                       const Eigen::Vector3d& external_force) {
   if (!(dt > 0.0)) return;
   const int n = std::max(1, static_cast<int>(std::ceil(dt / params_.internal_step - 1e-9)));
   const double h = dt / n;
-  for (int i = 0; i < n; ++i) substep(h, reference, wind);
+  for (int i = 0; i < n; ++i) substep(h, reference, wind, external_force);
 }
 
 void DronePhysics::mix(double collective, const Eigen::Vector3d& torque) {
@@ -100,7 +101,8 @@ void DronePhysics::mix(double collective, const Eigen::Vector3d& torque) {
   for (int i = 0; i < 4; ++i) rotors_.command[i] = base[i] + kYawSign[i] * yaw;
 }
 
-void DronePhysics::substep(double h, const ControlReference& reference, const WindSample& wind) {
+void DronePhysics::substep(double h, const ControlReference& reference, const WindSample& wind,
+                          const Eigen::Vector3d& external_force) {
   const PhysicsParams& p = params_;
   const bool motors = reference.mode == ControlReference::Mode::Attitude && truth_.battery_fraction > 0.0;
   truth_.motors_on = motors;
@@ -157,8 +159,8 @@ void DronePhysics::substep(double h, const ControlReference& reference, const Wi
   const Eigen::Vector3d air = truth_.velocity - wind.velocity;
   const Eigen::Vector3d linear_drag(-p.mass * p.linear_drag_xy * air.x(), -p.mass * p.linear_drag_xy * air.y(),
                                     -p.mass * p.linear_drag_z * air.z());
-  const Eigen::Vector3d force =
-      r.col(2) * thrust + linear_drag - 0.5 * p.air_density * p.drag_area * air.norm() * air;
+  const Eigen::Vector3d force = r.col(2) * thrust + linear_drag -
+                                0.5 * p.air_density * p.drag_area * air.norm() * air + external_force;
 
   // --- Battery: drains while the motors turn, with the rotor power (~ T^1.5) ---
   if (motors) {
@@ -203,6 +205,13 @@ void DronePhysics::substep(double h, const ControlReference& reference, const Wi
       truth_.position.z() = surface + p.ground_clearance;  // a step up while climbing: slide onto it
     }
   }
+}
+
+Eigen::Vector3d handPushForce(double mass, const Eigen::Vector3d& displacement, double duration, double elapsed) {
+  if (!(duration > 0.0) || elapsed < 0.0 || elapsed > duration) return Eigen::Vector3d::Zero();
+  // a(t) = A sin(2 pi t / T) integrates twice over one period to A T^2 / (2 pi): A = 2 pi d / T^2.
+  const double two_pi = 2.0 * M_PI;
+  return mass * (two_pi / (duration * duration)) * std::sin(two_pi * elapsed / duration) * displacement;
 }
 
 // ----- WindModel -------------------------------------------------------------------------------------------------

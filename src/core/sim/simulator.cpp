@@ -225,6 +225,18 @@ void Simulator::sendDueNavdata(double now) {
   }
 }
 
+void Simulator::push(const Eigen::Vector3d& displacement, double duration, double start) {
+  std::lock_guard<std::mutex> lock(push_mutex_);
+  push_.displacement = displacement;
+  push_.duration = duration;
+  push_.start = start;
+}
+
+Eigen::Vector3d Simulator::pushForceAt(double t) const {
+  std::lock_guard<std::mutex> lock(push_mutex_);
+  return handPushForce(physics_.params().mass, push_.displacement, push_.duration, t - push_.start);
+}
+
 void Simulator::tick() {
   const double t = clock_.now();
   receiveDatagrams(t);
@@ -242,7 +254,8 @@ void Simulator::tick() {
   const FlightCommand command = commandOf(firmware_.demand());
   const ControlReference reference = flight_control_.update(config_.tick, command, sensors_.feedback());
   const WindSample wind = wind_.step(config_.tick);
-  physics_.step(config_.tick, reference, wind);
+  // The force over the tick, taken at its middle (a push of ~1 s spans 200 ticks).
+  physics_.step(config_.tick, reference, wind, pushForceAt(t + 0.5 * config_.tick));
 
   const double t_next = t + config_.tick;
   sensors_.sample(physics_.truth(), t_next, makeSampleContext(physics_, reference, wind), packet_);

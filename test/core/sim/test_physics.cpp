@@ -306,6 +306,39 @@ TEST(DronePhysics, WindPushesAHoveringDroneDownwind) {
   EXPECT_NEAR(physics.truth().position.z(), 1.0, 0.01);
 }
 
+TEST(DronePhysics, AnExternalForceIsFeltByTheAccelerometersAndMovesTheDrone) {
+  DronePhysics physics;
+  physics.reset(hoverAt(1.0));
+  const double m = physics.params().mass;
+  const Eigen::Vector3d push(0.0, m * 1.0, 0.0);  // 1 m/s^2 to the left, held for 0.5 s
+  for (int i = 0; i < 500; ++i) physics.step(0.001, attitude(), WindSample{}, push);
+  EXPECT_NEAR(physics.truth().specific_force.y(), 1.0 - physics.params().linear_drag_xy * physics.truth().velocity.y(),
+              0.05)
+      << "a contact force is measured, as the thrust is (minus the drag it meets)";
+  EXPECT_GT(physics.truth().velocity.y(), 0.4);
+  EXPECT_LT(physics.truth().velocity.y(), 0.5 + 1e-9) << "drag slows it below the free body's 0.5 m/s";
+  EXPECT_NEAR(physics.truth().position.x(), 0.0, 1e-6);
+  EXPECT_NEAR(physics.truth().position.z(), 1.0, 0.01);
+}
+
+TEST(HandPush, TheProfileCarriesAFreeBodyExactlyTheDisplacementAndLeavesItAtRest) {
+  const double mass = 0.42, duration = 1.2;
+  const Eigen::Vector3d d(0.0, 1.0, 0.0);
+  Eigen::Vector3d v = Eigen::Vector3d::Zero(), x = Eigen::Vector3d::Zero();
+  const double h = 1e-4;
+  for (double t = 0.0; t < duration + 0.5; t += h) {
+    v += h * handPushForce(mass, d, duration, t + 0.5 * h) / mass;
+    x += h * v;
+  }
+  EXPECT_NEAR(x.y(), 1.0, 1e-3);
+  EXPECT_NEAR(v.norm(), 0.0, 1e-6) << "at rest after one period";
+  EXPECT_NEAR(handPushForce(mass, d, duration, 0.25 * duration).y(), mass * 2.0 * M_PI / (duration * duration), 1e-9)
+      << "the peak, a quarter period in";
+  EXPECT_EQ(handPushForce(mass, d, duration, -0.1), Eigen::Vector3d::Zero());
+  EXPECT_EQ(handPushForce(mass, d, duration, duration + 0.1), Eigen::Vector3d::Zero());
+  EXPECT_EQ(handPushForce(mass, d, 0.0, 0.0), Eigen::Vector3d::Zero());
+}
+
 TEST(WindModel, GustStatisticsAndDeterminism) {
   WindParams params;
   params.mean = Eigen::Vector3d(1.0, 0, 0);

@@ -169,8 +169,11 @@ class DronePhysics {
  public:
   explicit DronePhysics(const PhysicsParams& params = PhysicsParams{});
 
-  /// Advances by dt seconds with the references and the wind held constant over dt.
-  void step(double dt, const ControlReference& reference, const WindSample& wind = WindSample{});
+  /// Advances by dt seconds with the references, the wind and an external force held constant over dt.
+  /// `external_force` (N, world frame) is a contact force on the airframe (a hand's push): the accelerometers
+  /// feel it, as they feel the thrust.
+  void step(double dt, const ControlReference& reference, const WindSample& wind = WindSample{},
+            const Eigen::Vector3d& external_force = Eigen::Vector3d::Zero());
 
   /// The true state after the last step.
   const DroneTruth& truth() const { return truth_; }
@@ -203,7 +206,8 @@ class DronePhysics {
   double hoverDrainRate() const { return (1.0 - params_.low_battery_fraction) / params_.hover_flight_time; }
 
  private:
-  void substep(double h, const ControlReference& reference, const WindSample& wind);
+  void substep(double h, const ControlReference& reference, const WindSample& wind,
+               const Eigen::Vector3d& external_force);
   void mix(double collective, const Eigen::Vector3d& torque);
   void rest(double surface);
 
@@ -213,6 +217,13 @@ class DronePhysics {
   DroneTruth truth_;
   RotorState rotors_;
 };
+
+/**
+ * @brief The force of a hand's push, `elapsed` s into it (N, world frame): one sine period over `duration`,
+ * F = mass (2 pi |d| / T^2) sin(2 pi elapsed / T) d/|d|, which would carry a free body of that mass exactly
+ * `displacement` and leave it at rest (zero outside 0..duration).
+ */
+Eigen::Vector3d handPushForce(double mass, const Eigen::Vector3d& displacement, double duration, double elapsed);
 
 /// Mean wind and Gauss-Markov (first-order, Dryden-like) gusts, world frame.
 struct WindParams {

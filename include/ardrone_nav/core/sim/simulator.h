@@ -120,6 +120,8 @@ class Simulator {
   const DroneTruth& truth() const { return physics_.truth(); }
   const Firmware& firmware() const { return firmware_; }
   const NavdataPacket& lastNavdata() const { return packet_; }
+  /// The sensors, for their per-flight errors (the optical flow's scale error, the biases): fixed at creation.
+  const SensorModel& sensors() const { return sensors_; }
   SimulatorStats stats() const;
 
   /// The ports actually bound (useful with port 0).
@@ -139,6 +141,18 @@ class Simulator {
   /// as a covered camera gives them; a time in the past uncovers. Tracking loss on demand, for tests.
   void coverCamerasUntil(double until) { covered_until_.store(until); }
   double camerasCoveredUntil() const { return covered_until_.load(); }
+
+  /**
+   * @brief A hand's push (the seed's "displaced by hand" test): from simulated time `start` for `duration` s an
+   * external force along `displacement` (m, world frame) of one sine period,
+   * F(t) = m (2 pi |d| / T^2) sin(2 pi (t - start) / T) d/|d|, the profile that would carry a free body of the
+   * drone's mass exactly `displacement` and leave it at rest. Drag and the firmware's attitude hold resist it,
+   * and the autopilot fights it, so the drone moves less than that. Replaces a push in progress; a zero
+   * displacement cancels. The caller validates (finite, duration > 0).
+   */
+  void push(const Eigen::Vector3d& displacement, double duration, double start);
+  /// The push's force at simulated time t (N, world frame; zero outside a push).
+  Eigen::Vector3d pushForceAt(double t) const;
 
   /// Stops the video threads (also done by the destructor).
   void shutdown();
@@ -210,6 +224,12 @@ class Simulator {
   std::atomic<bool> idr_requested_{false};
   std::atomic<bool> keep_images_{false};
   std::atomic<double> covered_until_{-1.0};
+  struct Push {
+    Eigen::Vector3d displacement = Eigen::Vector3d::Zero();
+    double start = 0.0, duration = 0.0;
+  };
+  mutable std::mutex push_mutex_;  // push() comes from a service thread, tick() reads it
+  Push push_;
   std::mutex observer_mutex_;
   std::function<void(const SimFrameRecord&)> observer_;
   mutable std::mutex stats_mutex_;
