@@ -256,6 +256,16 @@ if(CATKIN_ENABLE_TESTING)
            COMMAND ${CATKIN_DEVEL_PREFIX}/env.sh /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_rviz_screenshot.py
                    --out ${CMAKE_BINARY_DIR}/test_results/rviz_screenshot.png)
 
+  # scripts/experiments --quick --check: two simulated flights (scale, hold, figure and landing; a hold at 500 ms
+  # of round trip) must meet the seed paper's own numbers (docs/experiments.md); the report is kept in
+  # test_results/experiments/.
+  add_test(NAME experiments_figures
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_experiments.py
+                   --source-dir ${PROJECT_SOURCE_DIR})
+  add_test(NAME experiments_quick
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/experiments --quick --check --no-build
+                   --out ${CMAKE_BINARY_DIR}/test_results/experiments)
+
   # flightplan_check on every plan in flightplans/ (all valid) and on broken plans (every error, exit status 1).
   add_test(NAME flightplan_check
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/tools/test_flightplan_check.py

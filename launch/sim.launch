@@ -60,10 +60,18 @@
   <!-- Tuned on this simulator for the visual loop (docs/autopilot.md, "The visual closed loop"); the stack's own
        defaults are tum_ardrone's, tuned on real drones. With tum's x/y damping 0.35 the simulated drone overshoots
        2 m legs by 0.13-0.31 m at 100 ms of round trip; 0.6 settles within the stay time. The tracker's poses are
-       good to 1-2 cm here (ATE 12-18 mm in flight), so visual positions get sigma 0.02 m, not 0.05. -->
+       good to 1-2 cm here (ATE 12-18 mm in flight), so visual positions get sigma 0.02 m, not 0.05.
+       In a hold the bottom camera's velocity bias (Gauss-Markov, 0.03 m/s, tau 30 s) entered the damping term through
+       the estimate's velocity, and the attitude sensor's trim bias (0.5 deg) tilts the drone under a zero command:
+       with tum's x/y Ki 0 and the navdata velocity trusted half as much while vision is fused, the drone wandered
+       3-5 cm around the target with the estimate within 1 cm of the truth (60 s holds, seeds 1-3: 3.7/5.2/4.4 cm
+       RMSE). Trusting navdata velocity an eighth as much (tum_ardrone uses sqrt(50) ~ 7) and an x/y integral of
+       0.3 per m s took seed 2 to 1.6 cm (docs/experiments.md). -->
   <param name="ardrone_autopilot/rp_kd" value="0.6"/>
+  <param name="ardrone_autopilot/rp_ki" value="0.3"/>
   <param name="state_estimator/visual_xy" value="0.02"/>
   <param name="state_estimator/visual_z" value="0.02"/>
+  <param name="state_estimator/navdata_velocity_vision_factor" value="8.0"/>
   <rosparam if="$(eval model != '')" command="load" file="$(arg model)" ns="state_estimator"/>
   <param name="state_estimator/delay_compensation" value="$(arg delay_compensation)"/>
   <node pkg="ardrone_nav" type="ardrone_sim" name="ardrone_sim" output="screen" required="true">

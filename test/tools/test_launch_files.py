@@ -115,6 +115,22 @@ class SimLaunch(unittest.TestCase):
         for k, v in expect.items():
             self.assertEqual(p[k], v, k)
         self.assertFalse(nodes(c)["state_estimator"].required)
+        self.assertTrue(p["/state_estimator/delay_compensation"], "delay compensation is on by default")
+        self.assertNotIn("/state_estimator/c7", p, "the estimator's own model unless model:= is given")
+
+    def test_wind_model_and_delay_compensation_reach_their_nodes(self):
+        model = os.path.join(SOURCE, "config", "sim_model.yaml")
+        c = load("sim.launch", "wind_x:=1.0", "wind_y:=-0.5", "wind_gust_sigma:=0.5", "model:=" + model,
+                 "delay_compensation:=false")
+        p = params(c)
+        self.assertEqual(p["/ardrone_sim/wind_x"], 1.0)
+        self.assertEqual(p["/ardrone_sim/wind_y"], -0.5)
+        self.assertEqual(p["/ardrone_sim/wind_gust_sigma"], 0.5)
+        self.assertFalse(p["/state_estimator/delay_compensation"])
+        fitted = yaml.safe_load(read(model))
+        for k in ("c1", "c2", "c3", "c4", "c5", "c6", "c7", "c8"):
+            self.assertEqual(p["/state_estimator/" + k], fitted[k], k)
+        self.assertAlmostEqual(p["/state_estimator/c7"], 6.774)  # the simulator's climb-rate response, not 0.8
 
     def test_every_link_parameter_of_the_simulator_is_an_argument(self):
         # cfg/SimLink.cfg lists what can change on the link; each is also a sim.launch argument of the same name.
