@@ -83,6 +83,9 @@ ControlCommand PositionController::update(const DroneState& state, double now) {
   const std::array<double, 4> error{d.error_body_x, d.error_body_y, d.error.z, d.error.yaw};
   std::array<Pid*, 4> axes{&x_, &y_, &z_, &yaw_};
   for (std::size_t i = 0; i < 4; ++i) {
+    if (i < 2 && gains_.integral_rearm_distance > 0.0 && std::abs(error[i]) > gains_.integral_rearm_distance) {
+      target_new_[i] = true;
+    }
     if (target_new_[i] && now - target_set_at_ > kIntegralKillDelay && last_error_[i] * error[i] < 0.0) {
       axes[i]->resetIntegral();
       target_new_[i] = false;

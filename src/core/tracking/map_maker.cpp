@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <iterator>
@@ -503,10 +504,16 @@ bool MapMaker::doIdleWork() {
 MapMaker::SeedCorners MapMaker::seedCorners(const KeyFrame& kf) const {
   SeedCorners seeds(kPyramidLevels);
   if (!kf.frame) return seeds;
+  // A corner next to one of the keyframe's measurements can never seed a point (addNewPoints skips it): it is
+  // left out before its score is computed, which is most of this function's time.
+  Occupancy occupied(kf.frame->width(), kf.frame->height(), 4);
+  for (const Measurement& m : kf.measurements) occupied.mark(m.pixel);
   for (int level = 0; level < kPyramidLevels; ++level) {
     const PyramidLevel& l = kf.frame->level(level);
     const double min_score = config_.min_shi_tomasi / double(1 << level);
     for (std::size_t i = 0; i < l.corners.size(); ++i) {
+      if (occupied.near(Eigen::Vector2d(levelToZero(l.corners[i].x, level), levelToZero(l.corners[i].y, level))))
+        continue;
       const double score = shiTomasiScore(l.image, l.corners[i].x, l.corners[i].y);
       if (score >= min_score) seeds[level].emplace_back(score, static_cast<int>(i));
     }
@@ -540,6 +547,21 @@ int MapMaker::addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget, cons
   Occupancy occupied_a(fa.width(), fa.height(), 4), occupied_b(fb.width(), fb.height(), 4);
   for (const Measurement& m : kf.measurements) occupied_a.mark(m.pixel);
   for (const Measurement& m : other.measurements) occupied_b.mark(m.pixel);
+  // The other keyframe's corners in normalised coordinates, each undistorted once, when the epipolar search
+  // first looks at it: undistortion iterates to convergence, and every candidate's search band overlaps the
+  // last one's (NaN: not yet computed).
+  std::array<std::vector<Eigen::Vector2d>, kPyramidLevels> normalised_b;
+  for (int level = 0; level < kPyramidLevels; ++level)
+    normalised_b[static_cast<std::size_t>(level)].assign(fb.level(level).corners.size(),
+                                                         Eigen::Vector2d::Constant(std::nan("")));
+  auto normalisedCorner = [&](int level_b, int i) -> const Eigen::Vector2d& {
+    Eigen::Vector2d& y = normalised_b[static_cast<std::size_t>(level_b)][static_cast<std::size_t>(i)];
+    if (std::isnan(y.x())) {
+      const Corner& cb = fb.level(level_b).corners[static_cast<std::size_t>(i)];
+      y = camera_.pixelToNormalised(Eigen::Vector2d(levelToZero(cb.x, level_b), levelToZero(cb.y, level_b)));
+    }
+    return y;
+  };
 
   int created = 0;
   for (int level = 0; level < kPyramidLevels && created < budget; ++level) {
@@ -613,7 +635,7 @@ int MapMaker::addNewPoints(KeyFrame& kf, const KeyFrame& other, int budget, cons
         if (cb.x < min_x - margin || cb.x > max_x + margin) continue;
         const Eigen::Vector2d pb0(levelToZero(cb.x, level_b), levelToZero(cb.y, level_b));
         if (occupied_b.near(pb0)) continue;
-        const Eigen::Vector2d yb = camera_.pixelToNormalised(pb0);
+        const Eigen::Vector2d& yb = normalisedCorner(level_b, i);
         const Eigen::Vector2d rel = yb - yn;
         double along = seg_len > 1e-12 ? rel.dot(seg) / (seg_len * seg_len) : 0.0;
         if (along < -0.05 || along > 1.05) continue;

@@ -166,3 +166,41 @@ TEST(PositionController, LongGapsAreNotIntegrated) {
   c.update(at(0, 0, 1, 0), 60.0);  // a minute of stale state: at most 0.1 s counts
   EXPECT_NEAR(c.diagnostics().z.i, 0.01 * 0.1 * 0.1, 1e-12);
 }
+
+TEST(PositionController, AFarExcursionReArmsTheIntegralKill) {
+  // Holding at the target for 1 s (the first crossing has been used up), then pushed 0.5 m away for 2 s: the
+  // integral gathers, and with the re-arm distance it is dropped when the drone comes back across the target;
+  // without it (tum_ardrone) it carries on past the target.
+  for (const double rearm : {0.0, 0.3}) {
+    ControllerGains g;
+    g.roll_pitch.ki = 0.3;
+    g.integral_rearm_distance = rearm;
+    PositionController c(g);
+    c.setTarget({0.0, 0.0, 1.0, 0.0}, 0.0);
+    double now = 0.0;
+    c.update(at(0.01, 0, 1, 0), now);
+    for (int i = 0; i < 100; ++i) c.update(at(i % 2 ? 0.01 : -0.01, 0, 1, 0), now += 0.01);  // crossings: kill used
+    for (int i = 0; i < 200; ++i) c.update(at(-0.5, 0, 1, 0), now += 0.01);                  // pushed back 0.5 m
+    EXPECT_GT(c.diagnostics().x.i, 0.05) << "rearm " << rearm;
+    c.update(at(0.02, 0, 1, 0), now += 0.01);  // back across the target
+    if (rearm > 0.0) {
+      EXPECT_NEAR(c.diagnostics().x.i, 0.3 * -0.02 * 0.01, 1e-12) << "dropped at the crossing";
+    } else {
+      EXPECT_GT(c.diagnostics().x.i, 0.05) << "tum_ardrone: kept";
+    }
+  }
+  // Small errors (a trim bias) never re-arm it: the integral that holds the drone is kept across crossings.
+  ControllerGains g;
+  g.roll_pitch.ki = 0.3;
+  g.integral_rearm_distance = 0.3;
+  PositionController c(g);
+  c.setTarget({0.0, 0.0, 1.0, 0.0}, 0.0);
+  double now = 0.0;
+  for (int i = 0; i < 50; ++i) c.update(at(-0.05, 0, 1, 0), now += 0.01);
+  c.update(at(0.01, 0, 1, 0), now += 0.01);  // the first crossing after the target: killed (tum_ardrone)
+  for (int i = 0; i < 300; ++i) c.update(at(-0.05, 0, 1, 0), now += 0.01);
+  const double held = c.diagnostics().x.i;
+  EXPECT_GT(held, 0.0);
+  c.update(at(0.01, 0, 1, 0), now += 0.01);
+  EXPECT_GT(c.diagnostics().x.i, 0.5 * held) << "a crossing within the re-arm distance keeps it (it unwinds)";
+}

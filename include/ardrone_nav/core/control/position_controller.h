@@ -32,6 +32,10 @@ struct ControllerGains {
   PidGains gaz{0.6, 0.001, 0.1, 0.2, -0.25, 0.8};
   /// yaw, per radian (tum_ardrone: Kp 0.05 per degree, Kd 0, Ki 0, output ±1).
   PidGains yaw = yawGainsPerDegree(0.05, 0.0, 0.0);
+  /// m: an x/y error beyond this (the drone pushed or blown away) re-arms that axis's kill of its integral at the
+  /// next zero crossing, as a new target does, so that what the integral gathered out there does not carry the
+  /// drone past the target on its way back. 0: only new targets (tum_ardrone).
+  double integral_rearm_distance = 0.0;
 };
 
 /// What the controller computed last, for status and tests.
@@ -61,7 +65,8 @@ class PositionController {
   void setGains(const ControllerGains& gains);
   const ControllerGains& gains() const { return gains_; }
 
-  /// A new target: integrals restart, and each is killed again when its error first changes sign (after 0.1 s).
+  /// A new target: integrals restart, and each is killed again when its error first changes sign (after 0.1 s);
+  /// an x/y error beyond ControllerGains::integral_rearm_distance re-arms that kill.
   void setTarget(const Pose4& target, double now);
   void clearTarget();
   bool hasTarget() const { return has_target_; }
