@@ -143,10 +143,9 @@ class Simulator {
   double camerasCoveredUntil() const { return covered_until_.load(); }
 
   /**
-   * @brief A hand's push (the seed's "displaced by hand" test): from simulated time `start` for `duration` s an
-   * external force along `displacement` (m, world frame) of one sine period,
-   * F(t) = m (2 pi |d| / T^2) sin(2 pi (t - start) / T) d/|d|, the profile that would carry a free body of the
-   * drone's mass exactly `displacement` and leave it at rest. Drag and the firmware's attitude hold resist it,
+   * @brief A hand's push (the seed's "displaced by hand" test): from simulated time `start` for `duration` s the
+   * external force handPushForce() gives for `displacement` (m, world frame) and the drone's mass, which would
+   * carry a free body exactly that far and leave it at rest. Drag and the firmware's attitude hold resist it,
    * and the autopilot fights it, so the drone moves less than that. Replaces a push in progress; a zero
    * displacement cancels. The caller validates (finite, duration > 0).
    */
