@@ -66,9 +66,13 @@
        with tum's x/y Ki 0 and the navdata velocity trusted half as much while vision is fused, the drone wandered
        3-5 cm around the target with the estimate within 1 cm of the truth (60 s holds, seeds 1-3: 3.7/5.2/4.4 cm
        RMSE). Trusting navdata velocity an eighth as much (tum_ardrone uses sqrt(50) ~ 7) and an x/y integral of
-       0.3 per m s took seed 2 to 1.6 cm (docs/experiments.md). -->
+       0.3 per m s took seed 2 to 1.6 cm (docs/experiments.md). That integral, growing all along a 2 m leg, carried the
+       drone 5-13 cm past each corner of the visual square; grown only while the drone moves slower than 0.1 m/s
+       (settled, or held off by wind) it leaves the legs alone (docs/autopilot.md, "The visual closed loop"). -->
   <param name="ardrone_autopilot/rp_kd" value="0.6"/>
   <param name="ardrone_autopilot/rp_ki" value="0.3"/>
+  <param name="ardrone_autopilot/rp_integral_speed_gate" value="0.1"/>
+  <param name="ardrone_autopilot/rp_integral_limit" value="0.3"/>
   <param name="state_estimator/visual_xy" value="0.02"/>
   <param name="state_estimator/visual_z" value="0.02"/>
   <param name="state_estimator/navdata_velocity_vision_factor" value="8.0"/>

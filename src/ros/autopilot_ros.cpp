@@ -139,6 +139,7 @@ core::ControllerGains gainsFromConfig(const AutopilotConfig& c) {
   g.yaw = core::yawGainsPerDegree(c.yaw_kp_per_deg, c.yaw_ki_per_deg, c.yaw_kd_per_deg, c.yaw_integral_limit,
                                   c.yaw_max);
   g.integral_rearm_distance = c.rp_integral_rearm_distance;
+  g.integral_speed_gate = c.rp_integral_speed_gate;
   return g;
 }
 
@@ -149,6 +150,7 @@ AutopilotConfig configFromGains(const core::ControllerGains& g) {
   c.rp_kd = g.roll_pitch.kd;
   c.rp_integral_limit = g.roll_pitch.integral_limit;
   c.rp_integral_rearm_distance = g.integral_rearm_distance;
+  c.rp_integral_speed_gate = g.integral_speed_gate;
   c.rp_max = g.roll_pitch.output_max;
   c.gaz_kp = g.gaz.kp;
   c.gaz_ki = g.gaz.ki;

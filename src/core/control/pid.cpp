@@ -22,7 +22,7 @@ void Pid::setGains(const PidGains& gains) {
   }
 }
 
-double Pid::update(double error, double error_rate, double dt, double max_abs) {
+double Pid::update(double error, double error_rate, double dt, double max_abs, bool may_grow) {
   max_abs = std::max(0.0, max_abs);
   const double hi = std::max(0.0, std::min(gains_.output_max, max_abs));
   const double lo = std::min(0.0, std::max(gains_.output_min, -max_abs));
@@ -34,7 +34,9 @@ double Pid::update(double error, double error_rate, double dt, double max_abs) {
     const bool unwinding = integral_ * error < 0.0;
     double candidate = integral_ + (unwinding ? kUnwindFactor : 1.0) * error * dt;
     if (unwinding && candidate * integral_ < 0.0) candidate = 0.0;
-    if (!unwinding) {
+    if (!unwinding && !may_grow) {
+      candidate = integral_;
+    } else if (!unwinding) {
       // Conditional integration: while the output is already pinned at the limit the error pushes towards,
       // more integral only stores up an overshoot for later.
       const double unsaturated = terms_.p + terms_.d + gains_.ki * candidate;

@@ -204,3 +204,56 @@ TEST(PositionController, AFarExcursionReArmsTheIntegralKill) {
   c.update(at(0.01, 0, 1, 0), now += 0.01);
   EXPECT_GT(c.diagnostics().x.i, 0.5 * held) << "a crossing within the re-arm distance keeps it (it unwinds)";
 }
+
+TEST(PositionController, TheSpeedGateKeepsALegOutOfTheIntegral) {
+  // A leg towards a target 1 m ahead at 0.35 m/s, the error falling from 1 m to 0.3 m over 2 s with the output
+  // below its limit: without a gate the integral fills on the way and reaches the target at its cap; with a
+  // 0.1 m/s gate it stays empty. Settled 5 cm short (a trim bias, a wind), it grows in both.
+  for (const double gate : {0.0, 0.1}) {
+    ControllerGains g;
+    g.roll_pitch.ki = 0.3;
+    g.integral_speed_gate = gate;
+    PositionController c(g);
+    c.setTarget({1.0, 0.0, 1.0, 0.0}, 0.0);
+    double now = 0.0;
+    for (int i = 0; i <= 200; ++i) {
+      DroneState s = at(0.0035 * i, 0, 1, 0);
+      s.vx = 0.35;
+      c.update(s, now += 0.01);
+    }
+    if (gate > 0.0) {
+      EXPECT_EQ(c.diagnostics().x.i, 0.0) << "the leg stays out of the integral";
+    } else {
+      EXPECT_NEAR(c.diagnostics().x.i, 0.1, 1e-9) << "tum_ardrone: at its cap on arrival";
+    }
+    for (int i = 0; i < 100; ++i) c.update(at(0.95, 0, 1, 0), now += 0.01);
+    EXPECT_GT(c.diagnostics().x.i, 0.0) << "gate " << gate;
+  }
+  // Moving fast, an integral of the wrong sign still unwinds; one of the right sign is frozen. The gate is on
+  // the body axis: flying sideways (body y) does not stop the x integral.
+  ControllerGains g;
+  g.roll_pitch.ki = 0.3;
+  g.integral_speed_gate = 0.1;
+  PositionController c(g);
+  c.setTarget({0.0, 0.0, 1.0, 0.0}, 0.0);
+  double now = 0.0;
+  for (int i = 0; i < 100; ++i) c.update(at(i % 2 ? 0.01 : -0.01, 0, 1, 0), now += 0.01);  // crossings: kill used
+  for (int i = 0; i < 100; ++i) c.update(at(-0.1, 0, 1, 0), now += 0.01);  // 0.1 m short, still: grows
+  const double held = c.diagnostics().x.i;
+  ASSERT_GT(held, 0.0);
+  DroneState past = at(0.1, 0, 1, 0);
+  past.vx = 0.5;
+  c.update(past, now += 0.01);  // past the target, fast: unwinding
+  EXPECT_LT(c.diagnostics().x.i, held);
+  EXPECT_GT(c.diagnostics().x.i, 0.5 * held) << "unwound by one step, not killed";
+  DroneState short_fast = at(-0.1, 0, 1, 0);
+  short_fast.vx = -0.5;
+  c.update(short_fast, now += 0.01);  // short of it, fast: frozen
+  const double frozen = c.diagnostics().x.i;
+  c.update(short_fast, now += 0.01);
+  EXPECT_EQ(c.diagnostics().x.i, frozen);
+  DroneState sideways = at(-0.1, 0, 1, 0);
+  sideways.vy = 0.5;
+  c.update(sideways, now += 0.01);
+  EXPECT_GT(c.diagnostics().x.i, frozen) << "a sideways speed does not gate x";
+}
