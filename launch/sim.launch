@@ -68,7 +68,8 @@
        RMSE). Trusting navdata velocity an eighth as much (tum_ardrone uses sqrt(50) ~ 7) and an x/y integral of
        0.3 per m s took seed 2 to 1.6 cm (docs/experiments.md). That integral, growing all along a 2 m leg, carried the
        drone 5-13 cm past each corner of the visual square; grown only while the drone moves slower than 0.1 m/s
-       (settled, or held off by wind) it leaves the legs alone (docs/autopilot.md, "The visual closed loop"). -->
+       (settled, or held off by wind) it leaves the legs alone (docs/autopilot.md, "The visual closed loop"), and its
+       cap can be 0.3 (3.6 deg) instead of tum's 0.1: 1 m/s of wind needs ~3 deg of steady tilt. -->
   <param name="ardrone_autopilot/rp_kd" value="0.6"/>
   <param name="ardrone_autopilot/rp_ki" value="0.3"/>
   <param name="ardrone_autopilot/rp_integral_speed_gate" value="0.1"/>
