@@ -32,6 +32,12 @@ using namespace ardrone_nav;
 
 namespace {
 
+// How long a wait for something that must happen soon (a status field, a command reaching the fake driver) may
+// take: the status comes at its own rate through the ROS graph, and CI shares two cores with other tests (1 s
+// waits missed there, at a load average of 3). Where promptness itself matters the test measures it (a land within
+// 0.1 s of the call).
+constexpr double kEventually = 3.0;  // s
+
 /// The estimator and the driver, faked: the drone takes off to 0.8 m, then follows cmd_vel crudely.
 class FakeStack {
  public:
@@ -314,7 +320,7 @@ TEST_F(AutopilotWiring, TakeoffCommandsAt100HzWithinLimits) {
   ASSERT_TRUE(waitFor([] {
     std::lock_guard<std::mutex> lock(g_stack->mutex_);
     return g_stack->takeoffs_ > 0;
-  }, 1.0));
+  }, kEventually));
   // Holding after the 5 s takeoff hover; cmd_vel flows at the control rate.
   ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->holding && s->has_target; }, 10.0));
   const int before = cmdCount();
@@ -335,7 +341,7 @@ TEST_F(AutopilotWiring, GotoFliesInMap) {
   g.request.z = 1.0;
   ASSERT_TRUE(ros::service::call("autopilot/goto", g));
   ASSERT_TRUE(g.response.success) << g.response.message;
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->current_command.find("goto(map)") == 0; }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->current_command.find("goto(map)") == 0; }, kEventually));
   EXPECT_NEAR(status()->target.x, 0.5, 1e-9);
   EXPECT_NEAR(status()->target.y, -0.3, 1e-9);
   ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->holding && s->distance_to_target < 0.2; }, 20.0));
@@ -359,12 +365,12 @@ TEST_F(AutopilotWiring, StaleStateFallsBackToFirmwareHover) {
     EXPECT_EQ(c.angular.z, 0.0);
     EXPECT_LT((ros::WallTime::now() - g_stack->last_cmd_).toSec(), 0.05);  // hover is still sent at the rate
   }
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && statusHas(s->fallbacks, "stale_state"); }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && statusHas(s->fallbacks, "stale_state"); }, kEventually));
   {
     std::lock_guard<std::mutex> lock(g_stack->mutex_);
     g_stack->publish_state_ = true;
   }
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->fallbacks.empty(); }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->fallbacks.empty(); }, kEventually));
 }
 
 TEST_F(AutopilotWiring, LandLandsAtOnce) {
@@ -381,28 +387,28 @@ TEST_F(AutopilotWiring, LandLandsAtOnce) {
   ASSERT_TRUE(waitFor([&] {
     std::lock_guard<std::mutex> lock(g_stack->mutex_);
     return g_stack->lands_ > lands_before;
-  }, 1.0));
+  }, kEventually));
   {
     std::lock_guard<std::mutex> lock(g_stack->mutex_);
     EXPECT_LT((g_stack->last_land_ - asked).toSec(), 0.1);
   }
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->queue_length == 0; }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->queue_length == 0; }, kEventually));
 }
 
 TEST_F(AutopilotWiring, LinkLossPausesAndTheReturnHolds) {
   ASSERT_TRUE(trigger("autopilot/takeoff").success);
   ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->holding; }, 10.0));
   ASSERT_TRUE(command("goto 0 1 1 0").success);
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->current_command == "1:1: goto 0 1 1 0"; }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->current_command == "1:1: goto 0 1 1 0"; }, kEventually));
   g_stack->setLink(LinkStatus::LOST);
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->mode == "link_lost"; }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->mode == "link_lost"; }, kEventually));
   EXPECT_FALSE(trigger("autopilot/start").success);
   g_stack->setLink(LinkStatus::CONNECTED);
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->mode == "holding"; }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->mode == "holding"; }, kEventually));
   EXPECT_TRUE(statusHas(status()->fallbacks, "holding_after_link_loss"));
   EXPECT_EQ(status()->current_command, "1:1: goto 0 1 1 0");
   ASSERT_TRUE(trigger("autopilot/start").success);
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->mode == "running"; }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && s->mode == "running"; }, kEventually));
 }
 
 TEST_F(AutopilotWiring, LowBatteryLands) {
@@ -416,7 +422,7 @@ TEST_F(AutopilotWiring, LowBatteryLands) {
     std::lock_guard<std::mutex> lock(g_stack->mutex_);
     return g_stack->state_ == 8 || g_stack->state_ == 2;
   }, 3.0));
-  ASSERT_TRUE(waitFor([] { auto s = status(); return s && statusHas(s->events, "low_battery"); }, 1.0));
+  ASSERT_TRUE(waitFor([] { auto s = status(); return s && statusHas(s->events, "low_battery"); }, kEventually));
   const auto r = trigger("autopilot/takeoff");
   EXPECT_FALSE(r.success);
   EXPECT_NE(r.message.find("battery is low"), std::string::npos);

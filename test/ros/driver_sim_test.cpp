@@ -249,14 +249,15 @@ TEST(DriverSim, ConfiguresAndPublishesEveryNavdataPacketAndEveryFrame) {
   EXPECT_EQ(link1->video_waiting_for_idr, link0->video_waiting_for_idr);
   EXPECT_EQ(link1->video_decode_errors, 0u);
   EXPECT_EQ(link1->video_published - link0->video_published, link1->video_decoded - link0->video_decoded);
-  // Received: an image within half a frame period (16.7 ms at 30 fps) of the capture's usual stamp; a lost frame
-  // leaves its nearest image a whole period (33 ms) away. Stamped accurately: 90 % of the frames within 12 ms of
-  // it. (Under load a run of ~10 frames can be stamped 15 ms late, the navdata mapping a little ahead: 1 of 7
-  // runs in a loop; it is reported here, not counted as a lost frame.)
+  // Received: an image within three quarters of a frame period (25 ms at 30 fps) of the capture's usual stamp; a
+  // lost frame leaves its nearest image a whole period (33 ms) away. Stamped accurately: 90 % of the frames within
+  // 12 ms of it. (Under load a run of ~10 frames can be stamped 15-17 ms off, the navdata mapping a little ahead:
+  // 1 of 7 runs in a loop, and once in CI at a load average of 3, against the half period this bound was; it is
+  // what the 90 % bound is for, not a lost frame.)
   std::vector<double> deviations;
   for (std::size_t i = 0; i < offsets.size(); ++i) {
     deviations.push_back(std::fabs(offsets[i] - bias));
-    EXPECT_LT(deviations.back(), 0.5 / 30.0)
+    EXPECT_LT(deviations.back(), 0.75 / 30.0)
         << "the frame captured at " << captures[i] << " was sent but not received (nearest image "
         << offsets[i] * 1e3 << " ms away; window " << t0 << " .. " << t1 << "; the driver decoded "
         << link1->video_decoded - link0->video_decoded << " and published "

@@ -139,9 +139,10 @@ TEST(Driver, RoundTripMatchesTheInjectedDelays) {
   const RoundTripEstimate rtt = rig.driver->status().round_trip;
   // 20 + 10 ms, plus the fake drone's 0.5 ms loop and the driver's thread wake-ups.
   EXPECT_NEAR(rtt.median, 0.030, 0.004) << "min " << rtt.min << " max " << rtt.max;
-  // 30 ms less the 2.5 ms correction at its extreme and the fake's 0.5 ms steps; on a loaded machine the send
-  // stamp can also land a couple of ms after the datagram left (the thread was descheduled in between).
-  EXPECT_GE(rtt.min, 0.024);
+  // No sample far below the 30 ms: a delay the driver did not wait for would give 1-3 ms. Not 30 ms less a
+  // little, as this was: one CI run at a load average of 3 had a sample of 14.8 ms with the median right (the
+  // shortest sample is where a descheduled thread shows; which stamp it moved was not established).
+  EXPECT_GE(rtt.min, 0.010);
 }
 
 TEST(Driver, CmdVelArrivesAsPcmdAndGoesStaleToHover) {
