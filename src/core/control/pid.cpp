@@ -34,13 +34,12 @@ double Pid::update(double error, double error_rate, double dt, double max_abs, b
     const bool unwinding = integral_ * error < 0.0;
     double candidate = integral_ + (unwinding ? kUnwindFactor : 1.0) * error * dt;
     if (unwinding && candidate * integral_ < 0.0) candidate = 0.0;
-    if (!unwinding && !may_grow) {
-      candidate = integral_;
-    } else if (!unwinding) {
-      // Conditional integration: while the output is already pinned at the limit the error pushes towards,
-      // more integral only stores up an overshoot for later.
+    if (!unwinding) {
+      // It does not grow when the owner says so (its speed gate), nor while the output is already pinned at the
+      // limit the error pushes towards (conditional integration): more integral only stores up an overshoot.
       const double unsaturated = terms_.p + terms_.d + gains_.ki * candidate;
-      if ((unsaturated > hi && error > 0.0) || (unsaturated < lo && error < 0.0)) candidate = integral_;
+      const bool pinned = (unsaturated > hi && error > 0.0) || (unsaturated < lo && error < 0.0);
+      if (!may_grow || pinned) candidate = integral_;
     }
     const double cap = std::max(0.0, gains_.integral_limit) / gains_.ki;
     integral_ = std::clamp(candidate, -cap, cap);

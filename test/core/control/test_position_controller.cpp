@@ -16,6 +16,18 @@ DroneState at(double x, double y, double z, double yaw) {
   return s;
 }
 
+/// x/y Ki 0.3, target (0, 0, 1), then 1 s of ±1 cm around it: the first zero crossing after the new target has
+/// killed the integral (tum_ardrone), so what follows sees the integral's own behaviour. `now` ends at 1.0 s.
+PositionController holdingWithTheKillUsed(ControllerGains g, double& now) {
+  g.roll_pitch.ki = 0.3;
+  PositionController c(g);
+  c.setTarget({0.0, 0.0, 1.0, 0.0}, 0.0);
+  now = 0.0;
+  c.update(at(0.01, 0, 1, 0), now);
+  for (int i = 0; i < 100; ++i) c.update(at(i % 2 ? 0.01 : -0.01, 0, 1, 0), now += 0.01);
+  return c;
+}
+
 }  // namespace
 
 TEST(YawGains, PerDegreeConvertedOnce) {
@@ -173,13 +185,9 @@ TEST(PositionController, AFarExcursionReArmsTheIntegralKill) {
   // without it (tum_ardrone) it carries on past the target.
   for (const double rearm : {0.0, 0.3}) {
     ControllerGains g;
-    g.roll_pitch.ki = 0.3;
     g.integral_rearm_distance = rearm;
-    PositionController c(g);
-    c.setTarget({0.0, 0.0, 1.0, 0.0}, 0.0);
-    double now = 0.0;
-    c.update(at(0.01, 0, 1, 0), now);
-    for (int i = 0; i < 100; ++i) c.update(at(i % 2 ? 0.01 : -0.01, 0, 1, 0), now += 0.01);  // crossings: kill used
+    double now;
+    PositionController c = holdingWithTheKillUsed(g, now);
     for (int i = 0; i < 200; ++i) c.update(at(-0.5, 0, 1, 0), now += 0.01);                  // pushed back 0.5 m
     EXPECT_GT(c.diagnostics().x.i, 0.05) << "rearm " << rearm;
     c.update(at(0.02, 0, 1, 0), now += 0.01);  // back across the target
@@ -232,12 +240,9 @@ TEST(PositionController, TheSpeedGateKeepsALegOutOfTheIntegral) {
   // Moving fast, an integral of the wrong sign still unwinds; one of the right sign is frozen. The gate is on
   // the body axis: flying sideways (body y) does not stop the x integral.
   ControllerGains g;
-  g.roll_pitch.ki = 0.3;
   g.integral_speed_gate = 0.1;
-  PositionController c(g);
-  c.setTarget({0.0, 0.0, 1.0, 0.0}, 0.0);
-  double now = 0.0;
-  for (int i = 0; i < 100; ++i) c.update(at(i % 2 ? 0.01 : -0.01, 0, 1, 0), now += 0.01);  // crossings: kill used
+  double now;
+  PositionController c = holdingWithTheKillUsed(g, now);
   for (int i = 0; i < 100; ++i) c.update(at(-0.1, 0, 1, 0), now += 0.01);  // 0.1 m short, still: grows
   const double held = c.diagnostics().x.i;
   ASSERT_GT(held, 0.0);

@@ -49,7 +49,7 @@ class Pid {
    * @param error_rate  d(error)/dt = −(estimated velocity) for a fixed target
    * @param dt          seconds since the previous update (0: no integration)
    * @param max_abs     an extra symmetric cap on the output (setMaxControl); ≥ 0
-   * @param may_grow    false: the integral may only unwind this step (the owner's integral zone)
+   * @param may_grow    false: the integral may only unwind this step (PositionController's speed gate)
    */
   double update(double error, double error_rate, double dt, double max_abs = 1.0, bool may_grow = true);
 
