@@ -32,6 +32,9 @@
   <arg name="wind_x" default="0.0"/>
   <arg name="wind_y" default="0.0"/>
   <arg name="wind_gust_sigma" default="0.0"/>
+  <!-- the x/y position gains (below: why these; scripts/experiments flies the wind hold with stiffer ones too) -->
+  <arg name="rp_kp" default="0.5"/>
+  <arg name="rp_kd" default="0.6"/>
   <!-- the drone's ports on 127.0.0.1 (several simulations side by side: other ports) -->
   <arg name="at_port" default="5556"/>
   <arg name="navdata_port" default="5554"/>
@@ -67,10 +70,11 @@
        3-5 cm around the target with the estimate within 1 cm of the truth (60 s holds, seeds 1-3: 3.7/5.2/4.4 cm
        RMSE). Trusting navdata velocity an eighth as much (tum_ardrone uses sqrt(50) ~ 7) and an x/y integral of
        0.3 per m s took seed 2 to 1.6 cm (docs/experiments.md). That integral, growing all along a 2 m leg, carried the
-       drone 5-13 cm past each corner of the visual square; grown only while the drone moves slower than 0.1 m/s
-       (settled, or held off by wind) it leaves the legs alone (docs/autopilot.md, "The visual closed loop"), and its
+       drone 5-13 cm past each corner of the visual square; kept from growing while the drone closes on the target
+       faster than 0.1 m/s, it leaves the legs alone (docs/autopilot.md, "The visual closed loop"), and its
        cap can be 0.3 (3.6 deg) instead of tum's 0.1: 1 m/s of wind needs ~3 deg of steady tilt. -->
-  <param name="ardrone_autopilot/rp_kd" value="0.6"/>
+  <param name="ardrone_autopilot/rp_kp" value="$(arg rp_kp)"/>
+  <param name="ardrone_autopilot/rp_kd" value="$(arg rp_kd)"/>
   <param name="ardrone_autopilot/rp_ki" value="0.3"/>
   <param name="ardrone_autopilot/rp_integral_speed_gate" value="0.1"/>
   <param name="ardrone_autopilot/rp_integral_limit" value="0.3"/>

@@ -103,6 +103,7 @@ EstimatorParameters readEstimatorParameters(const ros::NodeHandle& private_nh) {
   v.climb_scale_min_height = p.number("climb_scale_min_height", v.climb_scale_min_height, 0.0, 100.0);
   v.climb_scale_poses = p.integer("climb_scale_poses", v.climb_scale_poses, 1, 1000);
   v.climb_scale_refine = p.boolean("climb_scale_refine", v.climb_scale_refine);
+  v.climb_scale_memory = p.integer("climb_scale_memory", v.climb_scale_memory, 0, 1000000);
   v.climb_scale_sigma = p.number("climb_scale_sigma", v.climb_scale_sigma, 1e-4, 1.0);
   v.pair_scale_bias = p.number("pair_scale_bias", v.pair_scale_bias, 0.0, 1.0);
   v.climb_refine_max_disagreement =

@@ -2,10 +2,11 @@
 // -> Autopilot -> Driver -> simulator, all of launch/sim.launch with the realistic front camera (rolling shutter,
 // motion blur) and a 100 ms round trip. The test node flies flightplans/visual_square.plan (autoInit, a 2 m square
 // 1 m up, back above the start, land) and checks against the simulator's ground truth:
-//   * every waypoint: the mean true position over its stay time within 0.10 m of its target;
+//   * every waypoint: the mean true position over its stay time within 0.15 m of its target (issue 11's goal,
+//     0.10 m, printed with how many met it);
 //   * the landing: where the drone touched down within 0.15 m of the plan's origin (the takeoff point);
-//   * the scale: the estimator's final scale within 3 % of the true one (the tracker's camera positions fitted to
-//     the true camera positions of sim/camera_frames by Sim(3));
+//   * the scale: the estimator's final scale within 6 % of the true one (the goal, 3 %, printed; the true one: the
+//     tracker's camera positions fitted to the true camera positions of sim/camera_frames by Sim(3));
 //   * no resynchronisation of the SLAM transform (visual_resyncs 0), no autopilot error, cmd_vel within [-1, 1].
 // The figures are printed beside the seed paper's (hold 4.9 cm, landing <= 15 cm, scale +-1.7 %).
 // The second test (visual_relocalisation_sim.test) covers the cameras during a leg: tracking loss, navdata alone,
@@ -51,13 +52,17 @@ namespace {
 // 0.078-0.111 m, scale +0.47 % to +1.06 %. With the x/y integral gated by speed (docs/autopilot.md, "The visual
 // closed loop"), three runs: worst waypoint 0.077, 0.105 and 0.054 m (7, 6 and 7 of 7 within 0.10 m), scale
 // +0.42 %, +7.10 % and +0.84 %: in the second the climb's scale, taken in the young map, was never corrected,
-// and the waypoints still held because the same map measured them. The spread comes from the stack's timing
-// against the simulator (the same seed). What is asserted is what every run met with a margin, so that the test
-// fails on a regression (navdata alone is 0.5-1.2 m off here), not on the spread; the issue's goals are printed
-// beside it (docs/autopilot.md, "The visual closed loop").
+// and the waypoints still held because the same map measured them. Three more runs: +0.99, +3.11 and +12.34 %.
+// With the climb's sums forgetting (climb_scale_memory 300 poses, docs/estimator.md, "Anchoring") and the gate
+// letting a gust fill the integral, sixteen runs: scale +0.51 % to +4.64 % (15 within 3 %, median +1.3 %),
+// and of the 13 whose waypoints were kept, 11 with every waypoint within 0.10 m (worst 0.053-0.081 m; the others
+// 0.109 and 0.143 m, the latter the run whose young map placed the scale 22 % off), landing 0.003-0.063 m. The spread comes from the stack's timing against the
+// simulator (the same seed). What is asserted is what every run met with a margin, so that the test fails on a
+// regression (navdata alone is 0.5-1.2 m off here), not on the spread; the issue's goals are printed beside it
+// (docs/autopilot.md, "The visual closed loop").
 constexpr double kWaypointGoal = 0.10, kWaypointTolerance = 0.15;  // m, mean true position over the stay time
 constexpr double kLandingTolerance = 0.15;                         // m
-constexpr double kScaleGoal = 0.03, kScaleTolerance = 0.10;        // relative
+constexpr double kScaleGoal = 0.03, kScaleTolerance = 0.06;        // relative
 constexpr double kStayTime = 2.0;            // s, the plan's setStayTime
 
 struct Sample {
@@ -304,6 +309,10 @@ TEST(VisualMissionSim, TheDefaultVisualMissionAgainstGroundTruth) {
   std::printf("visual_mission_sim: the scale over time (s, m per SLAM unit; true %.4f):", true_scale);
   for (const auto& [t, scale] : scales) std::printf(" %.1f %.4f", t - t0, scale);
   std::printf("\n");
+  if (f->scale_valid) {
+    std::printf("visual_mission_sim: the pairs' scale alone %.4f (sigma %.4f, %u pairs), error %+.2f %%\n", f->scale,
+                f->scale_sigma, f->scale_pairs, 100.0 * (f->scale - true_scale) / true_scale);
+  }
   const double cmd_max = g_topics->with([](Topics& t) { return t.cmd_max_; });
   EXPECT_LE(cmd_max, 1.0 + 1e-9);
 

@@ -93,12 +93,14 @@ ControlCommand PositionController::update(const DroneState& state, double now) {
     last_error_[i] = error[i];
   }
 
-  const auto mayGrow = [&](double v) {
-    return gains_.integral_speed_gate <= 0.0 || std::abs(v) <= gains_.integral_speed_gate;
+  // The gate stops the integral growing only while the drone closes on the target faster than the gate (a leg);
+  // blown away from it (a gust), the integral grows at any speed, since that is the wind it has to hold against.
+  const auto mayGrow = [&](double e, double v) {
+    return gains_.integral_speed_gate <= 0.0 || e * v <= 0.0 || std::abs(v) <= gains_.integral_speed_gate;
   };
   ControlCommand& u = d.command;
-  u.linear_x = x_.update(error[0], -vbx, dt, max_control_, mayGrow(vbx));
-  u.linear_y = y_.update(error[1], -vby, dt, max_control_, mayGrow(vby));
+  u.linear_x = x_.update(error[0], -vbx, dt, max_control_, mayGrow(error[0], vbx));
+  u.linear_y = y_.update(error[1], -vby, dt, max_control_, mayGrow(error[1], vby));
   u.linear_z = z_.update(error[2], -state.vz, dt, max_control_);
   u.angular_z = yaw_.update(error[3], -state.yaw_rate, dt, max_control_);
   d.x = x_.terms();

@@ -72,6 +72,8 @@ std::string EstimatorOptions::validate() const {
   check(in(visual.initial_scale, 0.0, 1e3), "visual.initial_scale must be in [0, 1000] (0: unknown)");
   check(in(visual.initial_scale_relative_sigma, 0.0, 10.0), "visual.initial_scale_relative_sigma must be in [0, 10]");
   check(visual.climb_scale_poses >= 1, "visual.climb_scale_poses must be at least 1");
+  check(visual.climb_scale_memory == 0 || visual.climb_scale_memory >= 2,
+        "visual.climb_scale_memory must be 0 (never forget) or at least 2 poses");
   check(in(visual.climb_scale_min_height, 0.0, 100.0), "visual.climb_scale_min_height must be in [0, 100] m");
   check(in(visual.anchor_history, 1.0, 3600.0), "visual.anchor_history must be in [1, 3600] s");
   check(in(visual.pair_interval, 0.1, 30.0), "visual.pair_interval must be in [0.1, 30] s");
@@ -927,6 +929,11 @@ void StateEstimator::refineClimbScale(const Eigen::Isometry3d& slam_from_camera,
   const double dh = (now.z + lever_z) - (origin_world_.z() + lever.z());
   const double dz = slam_from_camera.translation().z() - origin_pose_.translation().z();
   if (std::fabs(dh) < vo.climb_scale_min_height || dh * dz <= 0.0) return;
+  if (vo.climb_scale_memory > 0) {
+    const double keep = 1.0 - 1.0 / vo.climb_scale_memory;
+    climb_hz_ *= keep;
+    climb_zz_ *= keep;
+  }
   climb_hz_ += dh * dz;
   climb_zz_ += dz * dz;
   const double scale = scaleInUse();

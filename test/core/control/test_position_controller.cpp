@@ -237,8 +237,9 @@ TEST(PositionController, TheSpeedGateKeepsALegOutOfTheIntegral) {
     for (int i = 0; i < 100; ++i) c.update(at(0.95, 0, 1, 0), now += 0.01);
     EXPECT_GT(c.diagnostics().x.i, 0.0) << "gate " << gate;
   }
-  // Moving fast, an integral of the wrong sign still unwinds; one of the right sign is frozen. The gate is on
-  // the body axis: flying sideways (body y) does not stop the x integral.
+  // Moving fast, an integral of the wrong sign still unwinds; one of the right sign is frozen while the drone
+  // closes on the target, and grows while it is blown away from it. The gate is on the body axis: flying
+  // sideways (body y) does not stop the x integral.
   ControllerGains g;
   g.integral_speed_gate = 0.1;
   double now;
@@ -251,14 +252,22 @@ TEST(PositionController, TheSpeedGateKeepsALegOutOfTheIntegral) {
   c.update(past, now += 0.01);  // past the target, fast: unwinding
   EXPECT_LT(c.diagnostics().x.i, held);
   EXPECT_GT(c.diagnostics().x.i, 0.5 * held) << "unwound by one step, not killed";
-  DroneState short_fast = at(-0.1, 0, 1, 0);
-  short_fast.vx = -0.5;
-  c.update(short_fast, now += 0.01);  // short of it, fast: frozen
+  DroneState closing = at(-0.1, 0, 1, 0);
+  closing.vx = 0.5;
+  c.update(closing, now += 0.01);  // short of it, closing fast: frozen
   const double frozen = c.diagnostics().x.i;
-  c.update(short_fast, now += 0.01);
+  c.update(closing, now += 0.01);
   EXPECT_EQ(c.diagnostics().x.i, frozen);
+  DroneState blown = at(-0.1, 0, 1, 0);
+  blown.vx = -0.5;
+  c.update(blown, now += 0.01);  // short of it, blown away fast: grows
+  EXPECT_GT(c.diagnostics().x.i, frozen) << "a gust away from the target fills the integral";
+  c = holdingWithTheKillUsed(g, now);
+  for (int i = 0; i < 100; ++i) c.update(at(-0.1, 0, 1, 0), now += 0.01);
+  c.update(closing, now += 0.01);
+  const double frozen_again = c.diagnostics().x.i;
   DroneState sideways = at(-0.1, 0, 1, 0);
   sideways.vy = 0.5;
   c.update(sideways, now += 0.01);
-  EXPECT_GT(c.diagnostics().x.i, frozen) << "a sideways speed does not gate x";
+  EXPECT_GT(c.diagnostics().x.i, frozen_again) << "a sideways speed does not gate x";
 }

@@ -676,6 +676,56 @@ TEST(StateEstimator, TheClimbsScaleIsRefinedByEveryLaterPose) {
   EXPECT_LT(std::fabs(refined / placed_on - 1.0), 0.01);
 }
 
+// The young map moves: the mapper refines its first seconds' structure by several % (docs/autopilot.md, "The
+// visual closed loop"). Here the map grows by 15 % between 9 and 10 s (its positions about the origin shrink in SLAM
+// units, so the metric scale per unit rises), long after the climb placed it: with the refinement's memory (60
+// poses, 2 s of images) the scale follows the map as it now is; remembering every pose, it stays between the two.
+TEST(StateEstimator, TheClimbsRefinementFollowsAMapThatMoves) {
+  SyntheticFlightOptions fo;
+  fo.duration = 16.0;
+  const double origin_time = 0.3, map_time = 2.0;
+  const auto run = [&](int memory, double grow) {
+    EstimatorOptions o = testOptions();
+    o.visual.climb_scale_memory = memory;
+    o.visual.pair_interval = 30.0;  // no pair completes: the climb alone scales the map
+    o.visual.pair_max_interval = 40.0;
+    o.dead_reckoning_history = 41.0;
+    EXPECT_EQ(o.validate(), "");
+    const std::vector<SyntheticInput> stream = syntheticFlight(fo, o.model);
+    StateEstimator est(o);
+    est.setTrackerStatus(TrackerStatus::Initializing, 0.0);
+    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+    bool have_origin = false;
+    for (const SyntheticInput& in : stream) {
+      SyntheticInput v = in;
+      if (in.kind == SyntheticInput::Kind::Visual) {
+        if (!have_origin && in.stamp >= origin_time) {
+          origin.linear() = in.visual.orientation.toRotationMatrix();
+          origin.translation() = in.visual.position;
+          have_origin = true;
+        }
+        if (in.stamp < map_time) continue;
+        const double f = 1.0 + (grow - 1.0) * std::clamp(in.stamp - 9.0, 0.0, 1.0);
+        v.visual.position = origin.translation() + (in.visual.position - origin.translation()) / f;
+        est.setTrackerStatus(TrackerStatus::Good, in.stamp);
+        est.setMapOrigin(origin_time, origin);
+      }
+      feed(est, v);
+    }
+    EXPECT_FALSE(est.scale().valid) << "a pair completed: the test means the climb alone";
+    EXPECT_EQ(est.counters().visual_resyncs, 0u);
+    return est.slamToWorld().scale();
+  };
+  // Each against the same flight with a map that holds still, since this synthetic climb's ratio is itself ~2 %
+  // low (TheClimbsScaleIsRefinedByEveryLaterPose): what is compared is how much of the 15 % each followed.
+  const double forgetting = run(60, 1.15) / run(60, 1.0), remembering = run(0, 1.15) / run(0, 1.0);
+  std::printf("a map grown by 15 %%: the climb's scale followed it by %+.1f %% with a memory of 60 poses, %+.1f %% "
+              "remembering all\n", 100.0 * (forgetting - 1.0), 100.0 * (remembering - 1.0));
+  // Measured: +12.1 % and +10.2 % (the poses' own ratios scatter by ±3 % here as the attitude turns the lever).
+  EXPECT_GT(forgetting, 1.11);
+  EXPECT_GT(forgetting - remembering, 0.015);
+}
+
 TEST(StateEstimator, TheMapIsAnchoredAtItsFirstKeyframeAndScaledByTheClimb) {
   SyntheticFlightOptions fo;
   fo.duration = 9.0;

@@ -36,11 +36,12 @@ struct ControllerGains {
   /// next zero crossing, as a new target does, so that what the integral gathered out there does not carry the
   /// drone past the target on its way back. 0: only new targets (tum_ardrone).
   double integral_rearm_distance = 0.0;
-  /// m/s: the x/y integrals grow only while the estimated speed along that body axis is below this (they may
-  /// always unwind). The integral is there for what stays when the drone has settled (a trim bias, a steady
-  /// wind that holds it off the target); a 2 m leg otherwise fills it on the way and carries the drone past the
-  /// target. A gate on the error instead (an integral zone) would also shut out the wind. 0: any speed
-  /// (tum_ardrone).
+  /// m/s: the x/y integrals do not grow while the drone closes on the target along that body axis faster than
+  /// this (they may always unwind, and grow at any speed away from the target). The integral is there for what
+  /// stays when the drone has settled (a trim bias, a steady wind that holds it off the target); a 2 m leg
+  /// otherwise fills it on the way and carries the drone past the target. A gust that blows the drone away is
+  /// the wind the integral must learn, so the gate lets it grow then. A gate on the error instead (an integral
+  /// zone) would also shut out the wind. 0: any speed (tum_ardrone).
   double integral_speed_gate = 0.0;
 };
 

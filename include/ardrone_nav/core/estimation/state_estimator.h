@@ -153,6 +153,11 @@ struct VisualOptions {
   /// the sonar and the filter disagree by more than climb_refine_max_disagreement (furniture below) are left out.
   bool climb_scale_refine = true;
   double climb_refine_max_disagreement = 0.15;  ///< m
+  /// Poses the refinement remembers: every accepted pose first discounts the sums by (1 - 1/this), so that the
+  /// ratio follows the map as it is now and not as it was in its first seconds, when the mapper still moves the
+  /// young map's structure by up to 8 % (docs/autopilot.md, "The visual closed loop"). 300 poses are 10 s of
+  /// images; 0: never forget (the sums over the whole flight).
+  int climb_scale_memory = 300;
   /// Relative accuracy of the refined climb's scale, and the per-flight scale error of the bottom camera's velocity
   /// that every pair shares (which the pairs' own scatter cannot show: drone-figures.md, "a few %"; the simulator
   /// draws 4 % per axis). The scale in use is the inverse-variance mean of the climb's and the pairs', the pairs'
