@@ -13,6 +13,13 @@ option(ARDRONE_NAV_WERROR "Treat compiler warnings as errors" OFF)
 if(ARDRONE_NAV_WERROR)
   add_compile_options(-Werror)
 endif()
+# Sanitizers for the whole build (scripts/test --sanitize address,undefined builds the core tests with them in a
+# workspace of their own): every target of this package, not the libraries it links (ViSP, OpenCV).
+set(ARDRONE_NAV_SANITIZE "" CACHE STRING "-fsanitize= list for every target, e.g. address,undefined (empty: none)")
+if(ARDRONE_NAV_SANITIZE)
+  add_compile_options(-fsanitize=${ARDRONE_NAV_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${ARDRONE_NAV_SANITIZE})
+endif()
 
 # ROS layer: everything below the core. The core itself (cmake/ardrone_nav_core.cmake) never sees these.
 set(ARDRONE_NAV_CATKIN_COMPONENTS
@@ -161,6 +168,7 @@ endif()
 # Tests. gtest on the core: test/core/<module>/test_<name>.cpp -> test_<module>_<name>, linked to its module.
 if(CATKIN_ENABLE_TESTING)
   file(GLOB _core_tests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/test/core/*/test_*.cpp")
+  add_custom_target(core_tests)  # every gtest of the core and what it needs (scripts/test --sanitize builds this)
   foreach(_test_src ${_core_tests})
     get_filename_component(_test_name ${_test_src} NAME_WE)
     get_filename_component(_test_dir ${_test_src} DIRECTORY)
@@ -168,6 +176,7 @@ if(CATKIN_ENABLE_TESTING)
     string(REGEX REPLACE "^test_" "" _test_name ${_test_name})
     set(_target test_${_test_module}_${_test_name})
     catkin_add_gtest(${_target} ${_test_src} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    add_dependencies(core_tests ${_target})
     target_link_libraries(${_target} ardrone_nav_${_test_module} opencv_imgcodecs opencv_calib3d gtest_main)
     target_compile_definitions(${_target} PRIVATE
       ARDRONE_NAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

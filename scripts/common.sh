@@ -119,7 +119,8 @@ ardrone_nav_build() {
   # The build's status, not the progress filter's: PIPESTATUS, so that a caller without pipefail sees a failure.
   (cd "$ARDRONE_NAV_WS" && catkin_make -j"$jobs" "${targets[@]}" \
       -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \
-      -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON -DARDRONE_NAV_WERROR=ON) 2>&1 \
+      -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCATKIN_ENABLE_TESTING=ON -DARDRONE_NAV_WERROR=ON \
+      ${ARDRONE_NAV_CMAKE_EXTRA:+"$ARDRONE_NAV_CMAKE_EXTRA"}) 2>&1 \
       | _ardrone_nav_build_progress "$ARDRONE_NAV_WS/build.log" "${targets[@]}"
   local status=${PIPESTATUS[0]}
   if [ "$status" -ne 0 ]; then

@@ -66,8 +66,10 @@ TEST(Replay, RecordedSessionReplaysToTheSameOutputs) {
     fo.video = true;
     fo.navdata_delay = 0.005;
     fo.video_delay = 0.05;
-    auto drone = std::make_unique<fake::FakeDrone>(std::make_unique<fake::MemoryIo>(*link), fo);
+    // The driver first, so that the drone is destroyed first: its MemoryIo detaches from the link the driver owns
+    // (the other order freed the link under it; AddressSanitizer found it, scripts/test --sanitize).
     Driver driver(std::move(recording), DriverOptions{}, [] { return steadyNow(); });
+    auto drone = std::make_unique<fake::FakeDrone>(std::make_unique<fake::MemoryIo>(*link), fo);
     attach(driver, live);
     drone->start();
     driver.start();
