@@ -617,6 +617,41 @@ TEST(StateEstimator, ExtremeValidInputStaysFinite) {
   EXPECT_LE(far.P(kX, kX), o.max_position_variance * (1 + 1e-9));
 }
 
+// Options under which no scale pair completes within a synthetic flight of `duration` s: the climb alone scales
+// the map.
+EstimatorOptions climbAloneOptions(double duration) {
+  EstimatorOptions o = testOptions();
+  o.visual.pair_interval = duration + 8.0;
+  o.visual.pair_max_interval = duration + 18.0;
+  o.dead_reckoning_history = duration + 19.0;
+  return o;
+}
+
+// Feeds the flight with its map made at map_time, the map's first keyframe (its origin) the visual pose at
+// origin_time. edit(input, origin) may change each input before it is fed (the sonar, a map that moves).
+template <typename Edit>
+void feedWithTheMapMadeAt(StateEstimator& est, const std::vector<SyntheticInput>& stream, double origin_time,
+                          double map_time, Edit edit) {
+  est.setTrackerStatus(TrackerStatus::Initializing, 0.0);
+  Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
+  bool have_origin = false;
+  for (const SyntheticInput& in : stream) {
+    if (in.kind == SyntheticInput::Kind::Visual) {
+      if (!have_origin && in.stamp >= origin_time) {
+        origin.linear() = in.visual.orientation.toRotationMatrix();
+        origin.translation() = in.visual.position;
+        have_origin = true;
+      }
+      if (in.stamp < map_time) continue;
+      est.setTrackerStatus(TrackerStatus::Good, in.stamp);
+      est.setMapOrigin(origin_time, origin);
+    }
+    SyntheticInput v = in;
+    edit(v, origin);
+    feed(est, v);
+  }
+}
+
 // The map's origin (its first keyframe) anchors the SLAM frame where the filter was then: the navdata drift of the
 // seconds before the map is made does not enter the placement, and the first scale comes from the climb since it.
 // The climb's refinement: with no scale pair in the flight (pairs need 20 s here), the placement's scale (15 poses
@@ -627,33 +662,20 @@ TEST(StateEstimator, TheClimbsScaleIsRefinedByEveryLaterPose) {
   fo.duration = 12.0;
   const double origin_time = 0.3, map_time = 2.0;
   const auto run = [&](bool refine, double* at_placement, std::uint64_t* refinements) {
-    EstimatorOptions o = testOptions();
+    EstimatorOptions o = climbAloneOptions(fo.duration);
     o.visual.climb_scale_refine = refine;
-    o.visual.pair_interval = 20.0;  // no pair completes: the climb alone scales the map
-    o.visual.pair_max_interval = 30.0;
-    o.dead_reckoning_history = 31.0;
     EXPECT_EQ(o.validate(), "");  // an invalid set would fall back to the defaults
-    const std::vector<SyntheticInput> stream = syntheticFlight(fo, o.model);
     StateEstimator est(o);
-    est.setTrackerStatus(TrackerStatus::Initializing, 0.0);
-    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
-    bool have_origin = false;
-    for (const SyntheticInput& in : stream) {
-      SyntheticInput v = in;
-      if (in.kind == SyntheticInput::Kind::Navdata) v.navdata.altitude += 0.01 * std::sin(7.0 * in.stamp);  // sonar
-      if (in.kind == SyntheticInput::Kind::Visual) {
-        if (!have_origin && in.stamp >= origin_time) {
-          origin.linear() = in.visual.orientation.toRotationMatrix();
-          origin.translation() = in.visual.position;
-          have_origin = true;
-        }
-        if (in.stamp < map_time) continue;
-        est.setTrackerStatus(TrackerStatus::Good, in.stamp);
-        est.setMapOrigin(origin_time, origin);
-      }
-      feed(est, v);
-      if (*at_placement == 0.0 && est.slamToWorld().placed()) *at_placement = est.slamToWorld().scale();
-    }
+    feedWithTheMapMadeAt(est, syntheticFlight(fo, o.model), origin_time, map_time,
+                         [&](SyntheticInput& v, const Eigen::Isometry3d&) {
+                           if (v.kind == SyntheticInput::Kind::Navdata) {
+                             v.navdata.altitude += 0.01 * std::sin(7.0 * v.stamp);  // sonar
+                           }
+                           // The scale as placed: the estimator before this input is fed.
+                           if (*at_placement == 0.0 && est.slamToWorld().placed()) {
+                             *at_placement = est.slamToWorld().scale();
+                           }
+                         });
     EXPECT_FALSE(est.scale().valid) << "a pair completed: the test means the climb alone";
     *refinements = est.counters().climb_scale_refinements;
     return est.slamToWorld().scale();
@@ -685,33 +707,16 @@ TEST(StateEstimator, TheClimbsRefinementFollowsAMapThatMoves) {
   fo.duration = 16.0;
   const double origin_time = 0.3, map_time = 2.0;
   const auto run = [&](int memory, double grow) {
-    EstimatorOptions o = testOptions();
+    EstimatorOptions o = climbAloneOptions(fo.duration);
     o.visual.climb_scale_memory = memory;
-    o.visual.pair_interval = 30.0;  // no pair completes: the climb alone scales the map
-    o.visual.pair_max_interval = 40.0;
-    o.dead_reckoning_history = 41.0;
     EXPECT_EQ(o.validate(), "");
-    const std::vector<SyntheticInput> stream = syntheticFlight(fo, o.model);
     StateEstimator est(o);
-    est.setTrackerStatus(TrackerStatus::Initializing, 0.0);
-    Eigen::Isometry3d origin = Eigen::Isometry3d::Identity();
-    bool have_origin = false;
-    for (const SyntheticInput& in : stream) {
-      SyntheticInput v = in;
-      if (in.kind == SyntheticInput::Kind::Visual) {
-        if (!have_origin && in.stamp >= origin_time) {
-          origin.linear() = in.visual.orientation.toRotationMatrix();
-          origin.translation() = in.visual.position;
-          have_origin = true;
-        }
-        if (in.stamp < map_time) continue;
-        const double f = 1.0 + (grow - 1.0) * std::clamp(in.stamp - 9.0, 0.0, 1.0);
-        v.visual.position = origin.translation() + (in.visual.position - origin.translation()) / f;
-        est.setTrackerStatus(TrackerStatus::Good, in.stamp);
-        est.setMapOrigin(origin_time, origin);
-      }
-      feed(est, v);
-    }
+    feedWithTheMapMadeAt(est, syntheticFlight(fo, o.model), origin_time, map_time,
+                         [&](SyntheticInput& v, const Eigen::Isometry3d& origin) {
+                           if (v.kind != SyntheticInput::Kind::Visual) return;
+                           const double f = 1.0 + (grow - 1.0) * std::clamp(v.stamp - 9.0, 0.0, 1.0);
+                           v.visual.position = origin.translation() + (v.visual.position - origin.translation()) / f;
+                         });
     EXPECT_FALSE(est.scale().valid) << "a pair completed: the test means the climb alone";
     EXPECT_EQ(est.counters().visual_resyncs, 0u);
     return est.slamToWorld().scale();
